@@ -1,0 +1,108 @@
+# Scenario catalogue of the RadDQN study.
+#
+# Frame: the paper's. x grows to the right, y grows upwards, cells (x, y) with 0 <= x, y < N.
+# S = start (entry), E = exit. The authors' release indexes cells (row, col) = (y, x).
+#
+# Each case: title, sources [{name, pos: [x, y], strength}], provenance; optional grid_size,
+# start, exit (otherwise from `defaults`). Strength is S_i in eq. 2 (Gamma * S_i / R^2).
+defaults:
+  grid_size: 10
+  start: [0, 9]
+  exit: [9, 0]
+
+cases:
+  case1:
+    title: "Case I: two equal sources off the S-E diagonal"
+    sources:
+      - {name: S1, pos: [2, 2], strength: 5}
+      - {name: S2, pos: [7, 7], strength: 5}
+    provenance: >-
+      Positions (2, 2) and (7, 7) are stated in the paper (section III-A and the seed-sensitivity
+      paragraph). The paper calls the strengths equal but does not state them; 5 is the only
+      equal strength the paper states anywhere (Case V1), so both are 5.
+
+  case2:
+    title: "Case II: two equal sources on the S-E diagonal's side"
+    sources:
+      - {name: S1, pos: [2, 2], strength: 5}
+      - {name: S2, pos: [4, 4], strength: 5}
+    provenance: >-
+      Positions (2, 2) and (4, 4) are stated in the paper (section III-A). Equal strengths are
+      not stated; 5 as for case1.
+
+  case3:
+    title: "Case III: a stronger source close to S"
+    sources:
+      - {name: S1, pos: [1, 7], strength: 25}
+      - {name: S2, pos: [5, 4], strength: 5}
+      - {name: S3, pos: [8, 2], strength: 5}
+    provenance: >-
+      Reconstructed: positions are only in the paper's missing Fig. 4a. The text says one source
+      of relatively higher strength sits close to S so that the first moves are heavily
+      penalised. S1 (strength 25, the release's own strong-source value) stands two cells from
+      S = (0, 9); two ordinary sources (5) sit further along the S-E diagonal.
+
+  case4:
+    title: "Case IV: high exposure near E, low near S"
+    sources:
+      - {name: S1, pos: [6, 1], strength: 5}
+      - {name: S2, pos: [8, 3], strength: 5}
+      - {name: S3, pos: [4, 3], strength: 5}
+    provenance: >-
+      Reconstructed: positions are only in the paper's missing Fig. 4b. The text says the area
+      near E has high exposure and the area near S low exposure, and that the agent must take
+      crucial diversions to follow the Dijkstra path. All three ordinary sources (5) are
+      clustered round E, none in the S quadrant.
+
+  case5:
+    title: "Case V: two optimal paths of equal exposure and length"
+    sources:
+      - {name: S1, pos: [4, 5], strength: 5}
+      - {name: S2, pos: [1, 1], strength: 5}
+      - {name: S3, pos: [8, 8], strength: 5}
+    provenance: >-
+      Reconstructed: positions are only in the paper's missing Fig. 4c. The text says two paths
+      A and B give the same minimum exposure with the same number of steps. The layout is
+      symmetric under the reflection (x, y) -> (9 - y, 9 - x) about the S-E diagonal x + y = 9:
+      S1 lies on that diagonal and blocks it, S2 and S3 are each other's mirror image, so every
+      optimal path has a mirrored twin of equal exposure and length.
+
+  v1:
+    title: "Case V1: three sources of equal strength"
+    sources:
+      - {name: S1, pos: [0, 6], strength: 5}
+      - {name: S2, pos: [9, 6], strength: 5}
+      - {name: S3, pos: [6, 0], strength: 5}
+    provenance: >-
+      Positions are the release's three-source layout (release cells (6, 0), (6, 9), (0, 6) as
+      (row, col)) in the paper frame; strengths 5/5/5 as stated in the paper (section III-B-2)
+      and the release's scenario folder 555.
+
+  v2:
+    title: "Case V2: S1 twenty-fold stronger"
+    sources:
+      - {name: S1, pos: [0, 6], strength: 100}
+      - {name: S2, pos: [9, 6], strength: 5}
+      - {name: S3, pos: [6, 0], strength: 5}
+    provenance: >-
+      As v1 with S1 raised twenty-fold (paper section III-B-2): 100/5/5.
+
+  v3:
+    title: "Case V3: S1 and S2 twenty-fold stronger"
+    sources:
+      - {name: S1, pos: [0, 6], strength: 100}
+      - {name: S2, pos: [9, 6], strength: 100}
+      - {name: S3, pos: [6, 0], strength: 5}
+    provenance: >-
+      As v1 with S1 and S2 raised twenty-fold (paper section III-B-2) and the release's scenario
+      folder 100_100_5: 100/100/5.
+
+  release:
+    title: "The authors' release default configuration"
+    sources:
+      - {name: S1, pos: [0, 6], strength: 25}
+      - {name: S2, pos: [9, 6], strength: 25}
+      - {name: S3, pos: [6, 0], strength: 5}
+    provenance: >-
+      The release's own default (release cells (6, 0), (6, 9), (0, 6) with strengths 25, 25, 5)
+      in the paper frame. Not a paper case: used to compare with the release and to benchmark.

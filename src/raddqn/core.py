@@ -1,0 +1,157 @@
+"""Batched grid dynamics: R independent floors stepping in lockstep as tensors.
+
+This is the single implementation of the transition rules (paper section II-B-1, as the
+authors' release does them). The Gymnasium class :class:`raddqn.env.RadGridEnv` wraps it with
+R = 1 and the trainer steps it with one environment per run.
+
+Rules:
+- Eight moves, :data:`ACTIONS`, in the release's order mapped into the paper frame.
+- A move is valid when its target is inside the grid, is not a source and was not visited in
+  this episode (the start counts as visited).
+- After each move: the episode is won on entering the exit; otherwise it fails when the move
+  counter exceeds ``max_moves`` (right after move 31 for 30) or when the new cell has no valid
+  move (a dead end). The win test comes first, so reaching the exit on move 31 is a win.
+- Observation: one 0/1 plane of N x N per piece in the order player, goal, source 1..K,
+  flattened to (K + 2) N^2; planes are indexed ``y * N + x``. Noise is supplied by the caller
+  (uniform in [0, 1/N) after every move in the release; none on the first observation), so the
+  dynamics hold no random state.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import torch
+
+from .cases import Case
+from .reward import RewardConfig, exposure_field, reward_field
+
+__all__ = ["ACTIONS", "ACTION_NAMES", "GridBatch", "FAIL_NONE", "FAIL_MOVE_LIMIT", "FAIL_DEAD_END"]
+
+#: The eight moves as (dx, dy) in the paper frame (x right, y up). Index order is the release's
+#: (row, col) order up, down, left, right, up-right, up-left, down-right, down-left with
+#: row = y and col = x, so the release's "up" (row - 1) is dy = -1 here.
+ACTIONS: tuple[tuple[int, int], ...] = (
+    (0, -1), (0, 1), (-1, 0), (1, 0), (1, -1), (-1, -1), (1, 1), (-1, 1),
+)
+#: The release's names for the moves (its row axis points the other way from the paper's y).
+ACTION_NAMES = ("up", "down", "left", "right", "up-right", "up-left", "down-right", "down-left")
+
+FAIL_NONE, FAIL_MOVE_LIMIT, FAIL_DEAD_END = 0, 1, 2
+
+
+def neighbour_table(n: int) -> np.ndarray:
+    """``(N*N, 8)`` target cell of each move from each cell, -1 where it leaves the grid."""
+    y, x = np.divmod(np.arange(n * n), n)
+    out = np.full((n * n, len(ACTIONS)), -1, dtype=np.int64)
+    for a, (dx, dy) in enumerate(ACTIONS):
+        tx, ty = x + dx, y + dy
+        ok = (tx >= 0) & (tx < n) & (ty >= 0) & (ty < n)
+        out[ok, a] = ty[ok] * n + tx[ok]
+    return out
+
+
+class GridBatch:
+    """R floors of the same size and source count (cases may differ run by run)."""
+
+    def __init__(
+        self,
+        cases: Sequence[Case],
+        reward: RewardConfig | None = None,
+        max_moves: int = 30,
+        device: str | torch.device = "cpu",
+        dtype: torch.dtype = torch.float32,
+    ):
+        if not cases:
+            raise ValueError("GridBatch needs at least one case")
+        n, k = cases[0].grid_size, cases[0].n_sources
+        if any(c.grid_size != n or c.n_sources != k for c in cases):
+            raise ValueError("all cases of a batch need the same grid size and source count")
+        reward = reward or RewardConfig()
+        self.cases, self.reward_cfg, self.max_moves = list(cases), reward, max_moves
+        self.R, self.N, self.K, self.C = len(cases), n, k, n * n
+        self.obs_dim = (k + 2) * self.C
+        self.device, self.dtype = torch.device(device), dtype
+        dev = self.device
+
+        nbr = torch.as_tensor(neighbour_table(n), device=dev)
+        self.nbr = nbr
+        self.nbr_in = nbr >= 0
+        self.nbr_safe = nbr.clamp(min=0)
+        rew = np.stack([reward_field(c, reward).ravel() for c in cases])
+        expo = np.stack([exposure_field(c, reward.gamma_const).ravel() for c in cases])
+        self.passable = torch.as_tensor(np.isfinite(expo), device=dev)
+        # Source cells are never entered; keep their table entries finite but meaningless.
+        self.reward_table = torch.as_tensor(np.where(np.isfinite(rew), rew, 0.0), dtype=dtype,
+                                            device=dev)
+        self.exposure_table = torch.as_tensor(np.where(np.isfinite(expo), expo, 0.0),
+                                              dtype=dtype, device=dev)
+        self.start = torch.tensor([c.cell(c.start) for c in cases], device=dev)
+        self.exit = torch.tensor([c.cell(c.exit) for c in cases], device=dev)
+        base = torch.zeros(self.R, k + 2, self.C, dtype=dtype, device=dev)
+        rows = torch.arange(self.R, device=dev)
+        base[rows, 1, self.exit] = 1
+        for i in range(k):
+            src = torch.tensor([c.cell(c.sources[i].pos) for c in cases], device=dev)
+            base[rows, 2 + i, src] = 1
+        self.base_obs = base.reshape(self.R, self.obs_dim)
+        self._rows = rows
+
+        self.pos = self.start.clone()
+        self.visited = torch.zeros(self.R, self.C, dtype=torch.bool, device=dev)
+        self.moves = torch.zeros(self.R, dtype=torch.long, device=dev)
+        self.reset()
+
+    # -- state ---------------------------------------------------------------------------
+    def reset(self, which: torch.Tensor | None = None) -> None:
+        """Put the runs selected by the boolean mask ``which`` (all if None) back on S."""
+        if which is None:
+            which = torch.ones(self.R, dtype=torch.bool, device=self.device)
+        self.pos = torch.where(which, self.start, self.pos)
+        self.moves = torch.where(which, 0, self.moves)
+        fresh = torch.zeros_like(self.visited)
+        fresh[self._rows, self.start] = True
+        self.visited = torch.where(which[:, None], fresh, self.visited)
+        self.mask = self.valid_mask()
+
+    def valid_mask(self) -> torch.Tensor:
+        """``(R, 8)`` boolean: the moves allowed from the current cells."""
+        tgt = self.nbr_safe[self.pos]
+        return (self.nbr_in[self.pos] & self.passable.gather(1, tgt)
+                & ~self.visited.gather(1, tgt))
+
+    def target(self, actions: torch.Tensor) -> torch.Tensor:
+        """Cells the moves ``actions`` lead to (only meaningful for valid moves)."""
+        return self.nbr_safe[self.pos, actions]
+
+    def peek(self, actions: torch.Tensor) -> torch.Tensor:
+        """Reward the moves would earn, without moving (the restricted explorations' test)."""
+        return self.reward_table.gather(1, self.target(actions)[:, None])[:, 0]
+
+    def observe(self, noise: torch.Tensor | None = None) -> torch.Tensor:
+        """``(R, obs_dim)`` observation of the current state, plus ``noise`` if given."""
+        obs = self.base_obs.clone() if noise is None else self.base_obs + noise
+        obs[self._rows, self.pos] += 1
+        return obs
+
+    def step(self, actions: torch.Tensor):
+        """Move every run by its (valid) action.
+
+        Returns ``(cell, reward, won, fail)``: the cell entered, its reward, whether it is the
+        exit, and the failure code (``FAIL_NONE``, ``FAIL_MOVE_LIMIT``, ``FAIL_DEAD_END``).
+        ``self.mask`` is updated to the new cell's valid moves.
+        """
+        cell = self.target(actions)
+        self.pos = cell
+        self.visited[self._rows, cell] = True
+        self.moves = self.moves + 1
+        self.mask = self.valid_mask()
+        reward = self.reward_table.gather(1, cell[:, None])[:, 0]
+        won = cell == self.exit
+        fail = torch.where(
+            self.moves > self.max_moves, FAIL_MOVE_LIMIT,
+            torch.where(self.mask.any(1), FAIL_NONE, FAIL_DEAD_END),
+        )
+        fail = torch.where(won, FAIL_NONE, fail)
+        return cell, reward, won, fail
