@@ -37,10 +37,15 @@ cases:
       - {name: S2, pos: [5, 4], strength: 5}
       - {name: S3, pos: [8, 2], strength: 5}
     provenance: >-
-      Reconstructed: positions are only in the paper's missing Fig. 4a. The text says one source
-      of relatively higher strength sits close to S so that the first moves are heavily
-      penalised. S1 (strength 25, the release's own strong-source value) stands two cells from
-      S = (0, 9); two ordinary sources (5) sit further along the S-E diagonal.
+      Reconstructed: positions are only in the paper's missing Fig. 4a. The text (section
+      III-B-1) says one source of relatively higher strength sits close to S, so that the first
+      moves are heavily penalised, and that the agent must find the low-exposure zone far from
+      the entrance. S1 (strength 25, the release's own strong-source value, five times the
+      others) stands at Chebyshev distance 2 from S = (0, 9); two ordinary sources (5) sit on
+      or next to the S-E diagonal (5, 4) and (8, 2), so the direct route is not free either.
+      Checked with raddqn.ground_truth: the Dijkstra path steps first to (1, 9), the neighbour
+      of S farthest from S1, then gets steadily farther from S1 along the top wall, crosses
+      diagonally to the right wall and runs down it (14 moves).
 
   case4:
     title: "Case IV: high exposure near E, low near S"
@@ -49,10 +54,16 @@ cases:
       - {name: S2, pos: [8, 3], strength: 5}
       - {name: S3, pos: [4, 3], strength: 5}
     provenance: >-
-      Reconstructed: positions are only in the paper's missing Fig. 4b. The text says the area
-      near E has high exposure and the area near S low exposure, and that the agent must take
-      crucial diversions to follow the Dijkstra path. All three ordinary sources (5) are
-      clustered round E, none in the S quadrant.
+      Reconstructed: positions are only in the paper's missing Fig. 4b. The text (section
+      III-B-1) says the area near E has high exposure and the area near S low exposure, and that
+      the agent must take crucial diversions to follow the Dijkstra path. All three ordinary
+      sources (5) are clustered round E, none in the S quadrant: the mean exposure over the free
+      cells within two cells of E is about 12 times that near S. Checked with
+      raddqn.ground_truth: the Dijkstra path runs down the diagonal, turns straight down at
+      (6, 4) and threads the gap between S1 and S2 at (7, 2) (three changes of heading). Under
+      the agent's discounted objective the exact optimum does "avoid exiting to remain in the
+      low-radiation zone around the entrance": it wanders near S and exits on the last allowed
+      move.
 
   case5:
     title: "Case V: two optimal paths of equal exposure and length"
@@ -61,11 +72,14 @@ cases:
       - {name: S2, pos: [1, 1], strength: 5}
       - {name: S3, pos: [8, 8], strength: 5}
     provenance: >-
-      Reconstructed: positions are only in the paper's missing Fig. 4c. The text says two paths
-      A and B give the same minimum exposure with the same number of steps. The layout is
-      symmetric under the reflection (x, y) -> (9 - y, 9 - x) about the S-E diagonal x + y = 9:
+      Reconstructed: positions are only in the paper's missing Fig. 4c. The text (section
+      III-B-1) says two paths A and B give the same minimum exposure with the same number of
+      steps, and that Dijkstra returns only one of them. The layout is symmetric under the
+      reflection (x, y) -> (9 - y, 9 - x) about the S-E diagonal x + y = 9, which fixes S and E:
       S1 lies on that diagonal and blocks it, S2 and S3 are each other's mirror image, so every
-      optimal path has a mirrored twin of equal exposure and length.
+      optimal path has a mirrored twin of equal exposure and length. Checked with
+      raddqn.ground_truth: exactly two minimum-exposure paths, 12 moves each, one down the left
+      wall and along the bottom, its mirror along the top wall and down the right.
 
   v1:
     title: "Case V1: three sources of equal strength"

@@ -101,8 +101,15 @@ class _Ctx:
         self.file, self.case = file, case
 
     def fail(self, field: str, reason: str) -> CaseError:
-        where = f"case '{self.case}': " if self.case is not None else ""
-        return CaseError(f"{self.file}: {where}{field}: {reason}")
+        where = f"case '{_one_line(self.case)}': " if self.case is not None else ""
+        msg = f"{self.file}: {where}{_one_line(field) or ('file' if self.case is None else 'case')}: {_one_line(reason)}"
+        return CaseError(msg)
+
+
+def _one_line(text) -> str:
+    """Escape line breaks so that every message stays on one line."""
+    text = str(text)
+    return text.replace("\r", "\\r").replace("\n", "\\n")
 
 
 def _check_keys(ctx: _Ctx, where: str, d: Any, allowed: set, required: set) -> None:
@@ -190,6 +197,8 @@ def load_catalogue(path: str | os.PathLike | None = None) -> dict[str, Case]:
         text = p.read_text(encoding="utf-8")
     except OSError as e:
         raise ctx.fail("file", f"cannot read it ({e.strerror or e})") from None
+    except UnicodeDecodeError:
+        raise ctx.fail("file", "cannot read it (not UTF-8 text)") from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as e:

@@ -115,6 +115,15 @@ class GridBatch:
         self.visited = torch.where(which[:, None], fresh, self.visited)
         self.mask = self.valid_mask()
 
+    def select(self, lanes: torch.Tensor) -> None:
+        """Keep only the given lanes (indices), in that order."""
+        for name in ("passable", "reward_table", "exposure_table", "start", "exit", "base_obs",
+                     "pos", "visited", "moves", "mask"):
+            setattr(self, name, getattr(self, name)[lanes])
+        self.cases = [self.cases[i] for i in lanes.tolist()]
+        self.R = len(self.cases)
+        self._rows = torch.arange(self.R, device=self.device)
+
     def valid_mask(self) -> torch.Tensor:
         """``(R, 8)`` boolean: the moves allowed from the current cells."""
         tgt = self.nbr_safe[self.pos]
