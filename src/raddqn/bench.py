@@ -1,0 +1,120 @@
+"""Training speed benchmark (``raddqn bench``): prints a table, asserts nothing.
+
+(a) one run, case ``release``, restricted exploration, vanilla sync, seed 3007;
+(b) 30 runs in one batch: the case x the 6 variants x the release's 5 seeds;
+(c) 240 runs in one batch: 8 cases x 6 variants x 5 seeds (for a GPU).
+
+For each: wall time, seconds per run, moves per second, and the matrix-multiply work of the
+runs (counted from the network shapes and the moves made) as a fraction of a peak fp32 GEMM
+rate measured in the same process.
+"""
+
+from __future__ import annotations
+
+import platform
+import time
+
+import torch
+
+from .train import EXPLORATIONS, SYNCS, Hyper, RunSpec, train_runs
+
+SEEDS = (3007, 2111, 2010, 412, 1802)
+PAPER_CASES = ("case1", "case2", "case3", "case4", "case5", "v1", "v2", "v3")
+
+
+def peak_gemm_flops(device: str, n: int = 2048, reps: int = 10) -> float:
+    a = torch.randn(n, n, device=device)
+    b = torch.randn(n, n, device=device)
+    for _ in range(2):
+        a @ b
+    _sync(device)
+    t = time.perf_counter()
+    for _ in range(reps):
+        a @ b
+    _sync(device)
+    return 2 * n ** 3 * reps / (time.perf_counter() - t)
+
+
+def _sync(device):
+    if str(device).startswith("cuda"):
+        torch.cuda.synchronize()
+
+
+def matmul_flops(moves: int, obs_dim: int, h: Hyper) -> float:
+    """Multiply-add work of ``moves`` moves: acting forward on 1 input every move; once
+    learning has started, target forward, online forward and backward on a minibatch."""
+    h1, h2 = h.hidden
+    layer = [obs_dim * h1, h1 * h2, h2 * 8]
+    fwd = 2 * sum(layer)
+    bwd = 2 * (layer[0] + 2 * layer[1] + 2 * layer[2])  # no input gradient for layer 1
+    learning = max(moves - h.batch_size, 0)
+    return moves * fwd + learning * h.batch_size * (2 * fwd + bwd)
+
+
+def _row(name, specs, h, device, cases_path, peak):
+    _sync(device)
+    t = time.perf_counter()
+    res = train_runs(specs, h, cases_path, device)
+    _sync(device)
+    wall = time.perf_counter() - t
+    moves = sum(r.moves for r in res)
+    d_in = (res[0].case.n_sources + 2) * res[0].case.grid_size ** 2
+    flops = sum(matmul_flops(r.moves, d_in, h) for r in res)
+    return (name, len(specs), wall, wall / len(specs), moves, moves / wall,
+            flops / wall / 1e9, flops / wall / peak)
+
+
+def main(args) -> int:
+    from .cli import _device
+
+    device = _device(args.device)
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    h = Hyper(episodes=args.episodes)
+    peak = peak_gemm_flops(device)
+    print(f"machine: {platform.processor() or platform.machine()}, {torch.get_num_threads()} "
+          f"torch threads, device {device}"
+          + (f" ({torch.cuda.get_device_name()})" if device.startswith("cuda") else ""))
+    print(f"torch {torch.__version__}; peak fp32 GEMM (2048^3) {peak / 1e9:.0f} GFLOP/s; "
+          f"{args.episodes} episodes per run")
+    variants = [(e, s) for e in EXPLORATIONS for s in SYNCS]
+    rows = []
+    for w in args.which:
+        if w == "a":
+            specs = [RunSpec(args.case, "restricted", "vanilla", 3007)]
+        elif w == "b":
+            specs = [RunSpec(args.case, e, s, seed) for e, s in variants for seed in SEEDS]
+        else:
+            specs = [RunSpec(c, e, s, seed) for c in PAPER_CASES for e, s in variants
+                     for seed in SEEDS]
+        name = {"a": "(a) one run", "b": "(b) 30 runs", "c": "(c) 240 runs"}[w]
+        if w == "c":  # cases with different source counts train as separate batches
+            rows.append(_grouped_row(name, specs, h, device, args.cases, peak))
+        else:
+            rows.append(_row(name, specs, h, device, args.cases, peak))
+        _print(rows[-1:], header=len(rows) == 1)
+    return 0
+
+
+def _grouped_row(name, specs, h, device, cases_path, peak):
+    from .cases import get_case
+
+    groups: dict[tuple, list] = {}
+    for s in specs:
+        c = get_case(s.case, cases_path)
+        groups.setdefault((c.grid_size, c.n_sources), []).append(s)
+    parts = [_row(name, g, h, device, cases_path, peak) for g in groups.values()]
+    wall = sum(p[2] for p in parts)
+    moves = sum(p[4] for p in parts)
+    gflop = sum(p[6] * p[2] for p in parts)
+    return (name, len(specs), wall, wall / len(specs), moves, moves / wall, gflop / wall,
+            gflop * 1e9 / wall / peak)
+
+
+def _print(rows, header=True):
+    if header:
+        print(f"{'benchmark':<14}{'runs':>6}{'wall s':>10}{'s/run':>9}{'moves':>11}"
+              f"{'moves/s':>10}{'GFLOP/s':>9}{'of peak':>9}")
+    for n, r, wall, spr, mv, mps, gf, frac in rows:
+        print(f"{n:<14}{r:>6}{wall:>10.1f}{spr:>9.1f}{mv:>11}{mps:>10.0f}{gf:>9.1f}"
+              f"{frac:>9.1%}", flush=True)

@@ -1,0 +1,307 @@
+"""``raddqn``: the command line of the RadDQN replication suite.
+
+Every bad input (unknown case, bad catalogue, bad flag or hyperparameter) ends with one line
+on stderr naming what is wrong, exit code 2, and nothing written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import yaml
+
+from .cases import CaseError, get_case, load_catalogue
+
+EXIT_USAGE = 2
+
+
+class UsageError(Exception):
+    """A bad command line or configuration value (printed as one line, exit 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line instead of usage + message
+        raise UsageError(f"{self.prog}: {message} (see --help)")
+
+
+def _add_cases_flag(p):
+    p.add_argument("--cases", metavar="PATH", default=None,
+                   help="case catalogue YAML (default: config/cases.yaml of this repository)")
+
+
+def _reward_flags(p):
+    p.add_argument("--reward-mode", choices=("release", "paper"), default="release",
+                   help="release: n/d^2 pull to the exit (default); paper: eq. 2's n/d")
+    p.add_argument("--n", type=float, default=1.0, help="eq. 2's n (default 1)")
+
+
+# ------------------------------------------------------------------------------ commands --
+def cmd_cases(args) -> int:
+    for cid in load_catalogue(args.cases):
+        print(cid)
+    return 0
+
+
+def cmd_show(args) -> int:
+    from .env import render_ascii
+    from .reward import exposure_field
+
+    case = get_case(args.case, args.cases)
+    print(f"{case.id}: {case.title}")
+    print(f"grid {case.grid_size} x {case.grid_size}, S = {case.start}, E = {case.exit}")
+    for i, s in enumerate(case.sources, 1):
+        print(f"  source {i} ({s.name}) at {s.pos}, strength {s.strength:g}")
+    print()
+    print(render_ascii(case))
+    print("exposure sum_i S_i / d^2 (rows from y = N - 1 down to 0; 'src' on sources):")
+    f = exposure_field(case)
+    for y in range(case.grid_size - 1, -1, -1):
+        cells = ["  src" if not (v < float("inf")) else f"{v:5.2f}" for v in f[y]]
+        print(f"{y:>2} " + " ".join(cells))
+    print("   " + " ".join(f"{x:>5}" for x in range(case.grid_size)))
+    return 0
+
+
+def cmd_ground_truth(args) -> int:
+    from .ground_truth import ground_truth
+    from .reward import RewardConfig
+
+    case = get_case(args.case, args.cases)
+    gt = ground_truth(case, RewardConfig(mode=args.reward_mode, n=args.n))
+    if args.json:
+        print(json.dumps(gt, indent=1))
+        return 0
+    d, o = gt["dijkstra"], gt["optimum"]
+    print(f"{case.id}: Dijkstra (minimum exposure, paper II-C)")
+    print(f"  path {d['path']}")
+    print(f"  exposure {d['exposure']:.4f}, steps {d['steps']}, optimal paths {d['n_optimal']}")
+    print(f"  return {d['return']:.4f}, discounted {d['discounted_return']:.4f}, "
+          f"per step {d['reward_per_step']:.4f}")
+    print("optimum of the agent's objective (largest discounted return, gamma 0.9)")
+    print(f"  path {o['path']}")
+    print(f"  discounted {o['discounted_return']:.4f} (upper bound {o['upper_bound']:.4f}, "
+          f"certified {o['certified']})")
+    return 0
+
+
+def _hyper(args):
+    from .train import Hyper
+
+    d: dict = {}
+    if getattr(args, "hyper", None):
+        try:
+            loaded = yaml.safe_load(Path(args.hyper).read_text(encoding="utf-8"))
+        except (OSError, yaml.YAMLError) as e:
+            raise UsageError(f"{args.hyper}: cannot read hyperparameters ({e})") from None
+        if not isinstance(loaded, dict):
+            raise UsageError(f"{args.hyper}: expected a mapping of hyperparameters")
+        d.update(loaded)
+    for kv in getattr(args, "set", None) or []:
+        if "=" not in kv:
+            raise UsageError(f"--set {kv}: expected KEY=VALUE")
+        k, v = kv.split("=", 1)
+        d[k.strip()] = yaml.safe_load(v)
+    if args.episodes is not None:
+        d["episodes"] = args.episodes
+    try:
+        return Hyper.from_dict(d)
+    except (TypeError, ValueError) as e:
+        raise UsageError(f"hyperparameters: {e}") from None
+
+
+def _device(name: str) -> str:
+    import torch
+
+    if name == "auto":
+        return "cuda" if torch.cuda.is_available() else "cpu"
+    if name == "cuda" and not torch.cuda.is_available():
+        raise UsageError("--device cuda: no CUDA device is available")
+    return name
+
+
+def _train(args, specs, dirs) -> int:
+    import torch
+
+    from .train import train_runs
+
+    hyper = _hyper(args)
+    torch.set_num_threads(args.threads)
+    device = _device(args.device)
+    for s in specs:
+        get_case(s.case, args.cases)  # unknown cases fail before anything is written
+    bar = _progress(args, hyper, len(specs))
+    results = train_runs(specs, hyper, args.cases, device, dirs,
+                         checkpoint_every=args.checkpoint_every, progress=bar)
+    if bar is not None:
+        bar.close()
+    failed = [r for r in results if r.status != "complete"]
+    for r in failed:
+        print(f"raddqn: {r.error}", file=sys.stderr)
+    if failed:
+        print(f"raddqn: {len(failed)} of {len(results)} runs failed; the others completed and "
+              "are unaffected", file=sys.stderr)
+        return 1
+    if not args.quiet:
+        for r, d in zip(results, dirs, strict=True):
+            g = json.loads((Path(d) / "greedy.json").read_text())
+            print(f"{r.spec.name}: {r.moves} moves, win rate (last 10 %) "
+                  f"{r.logs[-max(1, len(r.logs) // 10):, 1].mean():.2f}, greedy path "
+                  f"{'reaches E' if g['won'] else 'fails'} in {g['steps']} moves -> {d}")
+    return 0
+
+
+def _progress(args, hyper, n_runs):
+    if args.quiet or not sys.stderr.isatty():
+        return None
+    import time
+
+    from tqdm import tqdm
+
+    bar = tqdm(total=hyper.episodes * n_runs, unit="ep", desc="training", file=sys.stderr)
+    t0 = time.perf_counter()
+
+    def update(tr):
+        done = sum(len(r.logs) for r in tr.results.values())
+        done += int(tr.ep[tr.real].sum()) if tr.R else 0
+        bar.update(done - bar.n)
+        moves = tr.tick_no * max(tr.R, 1)
+        recent = tr.win_hist.float().mean().item() if tr.R else float("nan")
+        bar.set_postfix(win=f"{recent:.2f}", moves_s=f"{moves / (time.perf_counter() - t0):.0f}")
+
+    update.close = bar.close
+    return update
+
+
+def _spec(case, exploration, sync, seed):
+    from .train import RunSpec
+
+    try:
+        return RunSpec(case, exploration, sync, seed)
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+
+
+def cmd_train(args) -> int:
+    return _train(args, [_spec(args.case, args.exploration, args.sync, args.seed)], [args.out])
+
+
+def cmd_train_batch(args) -> int:
+    from .results import run_dir
+
+    if args.runs_file:
+        try:
+            doc = yaml.safe_load(Path(args.runs_file).read_text(encoding="utf-8"))
+        except (OSError, yaml.YAMLError) as e:
+            raise UsageError(f"{args.runs_file}: cannot read the run list ({e})") from None
+        runs = doc.get("runs") if isinstance(doc, dict) else None
+        if not isinstance(runs, list) or not runs:
+            raise UsageError(f"{args.runs_file}: runs: expected a non-empty list")
+        specs = []
+        for i, r in enumerate(runs):
+            if not isinstance(r, dict) or set(r) != {"case", "exploration", "sync", "seed"}:
+                raise UsageError(f"{args.runs_file}: runs[{i}]: expected case, exploration, "
+                                 "sync and seed")
+            specs.append(_spec(r["case"], r["exploration"], r["sync"], int(r["seed"])))
+    else:
+        specs = [_spec(c, e, s, seed) for c in args.case for e in args.exploration
+                 for s in args.sync for seed in args.seed]
+    dirs = [run_dir(args.out, s.case_id, s.exploration, s.sync, s.seed) for s in specs]
+    return _train(args, specs, dirs)
+
+
+def cmd_bench(args) -> int:
+    from .bench import main as bench_main
+
+    return bench_main(args)
+
+
+# -------------------------------------------------------------------------------- parser --
+def _train_flags(p):
+    p.add_argument("--episodes", type=int, default=None, help="episodes per run (default 5000)")
+    p.add_argument("--hyper", metavar="YAML", help="hyperparameters file (Hyper fields)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="override one hyperparameter, e.g. --set peek_test=paper (repeatable)")
+    p.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto")
+    p.add_argument("--threads", type=int, default=1,
+                   help="torch intra-op threads (default 1: numbers do not depend on it)")
+    p.add_argument("--checkpoint-every", type=int, default=500, metavar="K",
+                   help="checkpoint every K episodes (default 500)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+    _add_cases_flag(p)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from .train import EXPLORATIONS, SYNCS
+
+    top = _Parser(prog="raddqn", description=__doc__.splitlines()[0],
+                  formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = top.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("cases", help="list the case ids of the catalogue, one a line")
+    _add_cases_flag(p)
+    p.set_defaults(func=cmd_cases)
+
+    p = sub.add_parser("show", help="print a case's map and exposure field")
+    p.add_argument("case")
+    _add_cases_flag(p)
+    p.set_defaults(func=cmd_show)
+
+    p = sub.add_parser("ground-truth", help="Dijkstra path and certified optimum of a case")
+    p.add_argument("case")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    _reward_flags(p)
+    _add_cases_flag(p)
+    p.set_defaults(func=cmd_ground_truth)
+
+    p = sub.add_parser("train", help="train one run into --out DIR")
+    p.add_argument("--case", required=True)
+    p.add_argument("--exploration", choices=EXPLORATIONS, required=True)
+    p.add_argument("--sync", choices=SYNCS, required=True)
+    p.add_argument("--seed", type=int, required=True)
+    p.add_argument("--out", required=True, metavar="DIR", help="the run's directory")
+    _train_flags(p)
+    p.set_defaults(func=cmd_train)
+
+    p = sub.add_parser("train-batch", help="train many runs in one process (lockstep batch)",
+                       description="Train the grid --case x --exploration x --sync x --seed, "
+                       "or the runs listed in --runs-file, into OUT/{case}/{exp}-{sync}/seed{s}.")
+    p.add_argument("--case", nargs="+", default=["case1"])
+    p.add_argument("--exploration", nargs="+", choices=EXPLORATIONS, default=list(EXPLORATIONS))
+    p.add_argument("--sync", nargs="+", choices=SYNCS, default=list(SYNCS))
+    p.add_argument("--seed", nargs="+", type=int, default=[3007])
+    p.add_argument("--runs-file", metavar="YAML",
+                   help="a file {runs: [{case, exploration, sync, seed}, ...]} instead of a grid")
+    p.add_argument("--out", default="results/runs", help="root of the run directories")
+    _train_flags(p)
+    p.set_defaults(func=cmd_train_batch)
+
+    p = sub.add_parser("bench", help="training speed benchmark (prints a table)")
+    p.add_argument("--episodes", type=int, default=5000)
+    p.add_argument("--which", nargs="+", choices=("a", "b", "c"), default=["a", "b"],
+                   help="a: one run; b: 30 runs (6 variants x 5 seeds); c: 240 runs")
+    p.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto")
+    p.add_argument("--threads", type=int, default=None,
+                   help="torch threads (default: all cores)")
+    p.add_argument("--case", default="release")
+    _add_cases_flag(p)
+    p.set_defaults(func=cmd_bench)
+    return top
+
+
+def main(argv=None) -> int:
+    try:
+        args = build_parser().parse_args(argv)
+        return args.func(args)
+    except (UsageError, CaseError) as e:
+        print(f"raddqn: {e}" if not str(e).startswith("raddqn") else str(e), file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("raddqn: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
