@@ -65,20 +65,17 @@ def _row(name, specs, h, device, cases_path, peak):
 
 
 def main(args) -> int:
-    from .cli import _device
+    from .cases import get_case
+    from .cli import UsageError, _device
 
+    # every check comes before anything is printed or measured
+    try:
+        h = Hyper(episodes=args.episodes)
+    except (TypeError, ValueError) as e:
+        raise UsageError(f"--episodes {args.episodes}: {e}") from None
     device = _device(args.device)
-    if args.threads:
-        torch.set_num_threads(args.threads)
-    h = Hyper(episodes=args.episodes)
-    peak = peak_gemm_flops(device)
-    print(f"machine: {platform.processor() or platform.machine()}, {torch.get_num_threads()} "
-          f"torch threads, device {device}"
-          + (f" ({torch.cuda.get_device_name()})" if device.startswith("cuda") else ""))
-    print(f"torch {torch.__version__}; peak fp32 GEMM (2048^3) {peak / 1e9:.0f} GFLOP/s; "
-          f"{args.episodes} episodes per run")
     variants = [(e, s) for e in EXPLORATIONS for s in SYNCS]
-    rows = []
+    plans = []
     for w in args.which:
         if w == "a":
             specs = [RunSpec(args.case, "restricted", "vanilla", 3007)]
@@ -87,6 +84,19 @@ def main(args) -> int:
         else:
             specs = [RunSpec(c, e, s, seed) for c in PAPER_CASES for e, s in variants
                      for seed in SEEDS]
+        plans.append((w, specs))
+    for c in dict.fromkeys(s.case for _, specs in plans for s in specs):
+        get_case(c, args.cases)  # unknown cases fail before the table starts
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    peak = peak_gemm_flops(device)
+    print(f"machine: {platform.processor() or platform.machine()}, {torch.get_num_threads()} "
+          f"torch threads, device {device}"
+          + (f" ({torch.cuda.get_device_name()})" if device.startswith("cuda") else ""))
+    print(f"torch {torch.__version__}; peak fp32 GEMM (2048^3) {peak / 1e9:.0f} GFLOP/s; "
+          f"{args.episodes} episodes per run")
+    rows = []
+    for w, specs in plans:
         name = {"a": "(a) one run", "b": "(b) 30 runs", "c": "(c) 240 runs"}[w]
         if w == "c":  # cases with different source counts train as separate batches
             rows.append(_grouped_row(name, specs, h, device, args.cases, peak))

@@ -226,7 +226,7 @@ def get_case(case: str | Mapping | Case, path: str | os.PathLike | None = None) 
     catalogue = load_catalogue(path)
     if case not in catalogue:
         p = path if path is not None else default_cases_path()
-        raise CaseError(
+        raise CaseError(_one_line(
             f"{p}: case '{case}': id: unknown case (known: {', '.join(catalogue)})"
-        )
+        ))
     return catalogue[case]

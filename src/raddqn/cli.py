@@ -13,9 +13,10 @@ from pathlib import Path
 
 import yaml
 
-from .cases import CaseError, get_case, load_catalogue
+from .cases import CaseError, _one_line, get_case, load_catalogue
 
 EXIT_USAGE = 2
+SEED_LIMIT = 2 ** 64  #: seeds are 0 <= seed < 2**64 (what torch.Generator.manual_seed takes)
 
 
 class UsageError(Exception):
@@ -24,7 +25,68 @@ class UsageError(Exception):
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line instead of usage + message
-        raise UsageError(f"{self.prog}: {message} (see --help)")
+        # main() prefixes every message with "raddqn: "; name the subcommand, if any, once
+        cmd = self.prog.partition(" ")[2]
+        raise UsageError(f"{cmd + ': ' if cmd else ''}{message} (see {self.prog} --help)")
+
+
+def _positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {v}")
+    return v
+
+
+def _seed_problem(v) -> str | None:
+    """Why ``v`` is not a usable seed, or None."""
+    if not isinstance(v, int) or isinstance(v, bool):
+        return f"expected an integer, got {v!r}"
+    if not 0 <= v < SEED_LIMIT:
+        return f"must lie in [0, 2**64), got {v}"
+    return None
+
+
+def _seed(text: str) -> int:
+    """argparse type: a seed, 0 <= seed < 2**64."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    problem = _seed_problem(v)
+    if problem:
+        raise argparse.ArgumentTypeError(problem)
+    return v
+
+
+def _yaml_problem(e: yaml.YAMLError) -> str:
+    """A one-line description of a YAML error (PyYAML's own text spans several lines)."""
+    mark = getattr(e, "problem_mark", None) or getattr(e, "context_mark", None)
+    if mark is not None:
+        where = f" at line {mark.line + 1}, column {mark.column + 1}"
+    elif getattr(e, "position", None) is not None:  # yaml.reader.ReaderError
+        where = f" at character {e.position + 1}"
+    else:
+        where = ""
+    problem = getattr(e, "problem", None) or getattr(e, "reason", None)
+    return f"not valid YAML{where}" + (f" ({_one_line(problem)})" if problem else "")
+
+
+def _read_yaml(path, what: str):
+    """The YAML document in ``path``; any problem is a one-line UsageError naming ``path``."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        raise UsageError(f"{path}: cannot read {what} ({e})") from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        raise UsageError(f"{path}: {what}: {_yaml_problem(e)}") from None
+    except RecursionError:
+        raise UsageError(f"{path}: {what}: nested too deeply") from None
 
 
 def _add_cases_flag(p):
@@ -70,7 +132,11 @@ def cmd_ground_truth(args) -> int:
     from .reward import RewardConfig
 
     case = get_case(args.case, args.cases)
-    gt = ground_truth(case, RewardConfig(mode=args.reward_mode, n=args.n))
+    try:
+        reward = RewardConfig(mode=args.reward_mode, n=args.n)
+    except ValueError as e:
+        raise UsageError(f"--n {args.n:g}: {e}") from None
+    gt = ground_truth(case, reward)
     if args.json:
         print(json.dumps(gt, indent=1))
         return 0
@@ -90,12 +156,10 @@ def cmd_ground_truth(args) -> int:
 def _hyper(args):
     from .train import Hyper
 
+    # precedence: Hyper's defaults < --hyper FILE < --set KEY=VALUE (in order) < --episodes
     d: dict = {}
     if getattr(args, "hyper", None):
-        try:
-            loaded = yaml.safe_load(Path(args.hyper).read_text(encoding="utf-8"))
-        except (OSError, yaml.YAMLError) as e:
-            raise UsageError(f"{args.hyper}: cannot read hyperparameters ({e})") from None
+        loaded = _read_yaml(args.hyper, "hyperparameters")
         if not isinstance(loaded, dict):
             raise UsageError(f"{args.hyper}: expected a mapping of hyperparameters")
         d.update(loaded)
@@ -103,7 +167,13 @@ def _hyper(args):
         if "=" not in kv:
             raise UsageError(f"--set {kv}: expected KEY=VALUE")
         k, v = kv.split("=", 1)
-        d[k.strip()] = yaml.safe_load(v)
+        try:
+            d[k.strip()] = yaml.safe_load(v)
+        except yaml.YAMLError as e:
+            raise UsageError(f"--set {kv}: the value of {k.strip()} is {_yaml_problem(e)}") \
+                from None
+        except RecursionError:
+            raise UsageError(f"--set {kv}: the value is nested too deeply") from None
     if args.episodes is not None:
         d["episodes"] = args.episodes
     try:
@@ -122,16 +192,34 @@ def _device(name: str) -> str:
     return name
 
 
+def _check_out_dirs(specs, dirs) -> None:
+    """Every run directory must be creatable: no existing file on its way, nothing read-only."""
+    import os
+
+    for s, d in zip(specs, dirs, strict=True):
+        p = Path(d)
+        for q in (p, *p.parents):
+            if q.exists():
+                if not q.is_dir():
+                    raise UsageError(f"cannot write run {s.name} into {d}: {q} exists and is "
+                                     "not a directory")
+                if not os.access(q, os.W_OK | os.X_OK):
+                    raise UsageError(f"cannot write run {s.name} into {d}: {q} is not writable")
+                break
+
+
 def _train(args, specs, dirs) -> int:
     import torch
 
     from .train import train_runs
 
+    # every check comes before anything is written (or torch's thread count is changed)
     hyper = _hyper(args)
-    torch.set_num_threads(args.threads)
     device = _device(args.device)
     for s in specs:
         get_case(s.case, args.cases)  # unknown cases fail before anything is written
+    _check_out_dirs(specs, dirs)
+    torch.set_num_threads(args.threads)
     bar = _progress(args, hyper, len(specs))
     results = train_runs(specs, hyper, args.cases, device, dirs,
                          checkpoint_every=args.checkpoint_every, progress=bar)
@@ -139,7 +227,7 @@ def _train(args, specs, dirs) -> int:
         bar.close()
     failed = [r for r in results if r.status != "complete"]
     for r in failed:
-        print(f"raddqn: {r.error}", file=sys.stderr)
+        print(f"raddqn: {_one_line(r.error)}", file=sys.stderr)
     if failed:
         print(f"raddqn: {len(failed)} of {len(results)} runs failed; the others completed and "
               "are unaffected", file=sys.stderr)
@@ -188,26 +276,50 @@ def cmd_train(args) -> int:
     return _train(args, [_spec(args.case, args.exploration, args.sync, args.seed)], [args.out])
 
 
+def _runs_file_specs(path) -> list:
+    """The runs of a ``{runs: [{case, exploration, sync, seed}, ...]}`` file, validated."""
+    from .train import EXPLORATIONS, SYNCS
+
+    doc = _read_yaml(path, "the run list")
+    runs = doc.get("runs") if isinstance(doc, dict) else None
+    if not isinstance(runs, list) or not runs:
+        raise UsageError(f"{path}: runs: expected a non-empty list")
+    specs, seen = [], {}
+    for i, r in enumerate(runs):
+        where = f"{path}: runs[{i}]"
+        if not isinstance(r, dict) or set(r) != {"case", "exploration", "sync", "seed"}:
+            raise UsageError(f"{where}: expected case, exploration, sync and seed")
+        if not isinstance(r["case"], str) or not r["case"]:
+            raise UsageError(f"{where}.case: expected a case id, got {r['case']!r}")
+        for k, allowed in (("exploration", EXPLORATIONS), ("sync", SYNCS)):
+            if not (isinstance(r[k], str) and r[k] in allowed):
+                raise UsageError(f"{where}.{k}: expected one of {', '.join(allowed)}, "
+                                 f"got {r[k]!r}")
+        problem = _seed_problem(r["seed"])
+        if problem:
+            raise UsageError(f"{where}.seed: {problem}")
+        spec = _spec(r["case"], r["exploration"], r["sync"], r["seed"])
+        if spec.name in seen:
+            raise UsageError(f"{where}: run {spec.name} is already runs[{seen[spec.name]}]")
+        seen[spec.name] = i
+        specs.append(spec)
+    return specs
+
+
 def cmd_train_batch(args) -> int:
     from .results import run_dir
 
     if args.runs_file:
-        try:
-            doc = yaml.safe_load(Path(args.runs_file).read_text(encoding="utf-8"))
-        except (OSError, yaml.YAMLError) as e:
-            raise UsageError(f"{args.runs_file}: cannot read the run list ({e})") from None
-        runs = doc.get("runs") if isinstance(doc, dict) else None
-        if not isinstance(runs, list) or not runs:
-            raise UsageError(f"{args.runs_file}: runs: expected a non-empty list")
-        specs = []
-        for i, r in enumerate(runs):
-            if not isinstance(r, dict) or set(r) != {"case", "exploration", "sync", "seed"}:
-                raise UsageError(f"{args.runs_file}: runs[{i}]: expected case, exploration, "
-                                 "sync and seed")
-            specs.append(_spec(r["case"], r["exploration"], r["sync"], int(r["seed"])))
+        specs = _runs_file_specs(args.runs_file)
     else:
         specs = [_spec(c, e, s, seed) for c in args.case for e in args.exploration
                  for s in args.sync for seed in args.seed]
+        seen = set()
+        for s in specs:
+            if s.name in seen:
+                raise UsageError(f"run {s.name} is listed twice (a --case, --exploration, "
+                                 "--sync or --seed value is repeated)")
+            seen.add(s.name)
     dirs = [run_dir(args.out, s.case_id, s.exploration, s.sync, s.seed) for s in specs]
     return _train(args, specs, dirs)
 
@@ -220,14 +332,18 @@ def cmd_bench(args) -> int:
 
 # -------------------------------------------------------------------------------- parser --
 def _train_flags(p):
-    p.add_argument("--episodes", type=int, default=None, help="episodes per run (default 5000)")
+    p.add_argument("--episodes", type=_positive_int, default=None,
+                   help="episodes per run (default 5000); wins over episodes from --hyper "
+                   "and --set episodes=")
     p.add_argument("--hyper", metavar="YAML", help="hyperparameters file (Hyper fields)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE",
-                   help="override one hyperparameter, e.g. --set peek_test=paper (repeatable)")
+                   help="override one hyperparameter with a YAML value, e.g. --set "
+                   "peek_test=paper (repeatable; wins over --hyper, a later --set wins over "
+                   "an earlier one, --episodes wins over --set episodes=)")
     p.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto")
-    p.add_argument("--threads", type=int, default=1,
+    p.add_argument("--threads", type=_positive_int, default=1,
                    help="torch intra-op threads (default 1: numbers do not depend on it)")
-    p.add_argument("--checkpoint-every", type=int, default=500, metavar="K",
+    p.add_argument("--checkpoint-every", type=_positive_int, default=500, metavar="K",
                    help="checkpoint every K episodes (default 500)")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
     _add_cases_flag(p)
@@ -260,7 +376,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--case", required=True)
     p.add_argument("--exploration", choices=EXPLORATIONS, required=True)
     p.add_argument("--sync", choices=SYNCS, required=True)
-    p.add_argument("--seed", type=int, required=True)
+    p.add_argument("--seed", type=_seed, required=True, help="0 <= seed < 2**64")
     p.add_argument("--out", required=True, metavar="DIR", help="the run's directory")
     _train_flags(p)
     p.set_defaults(func=cmd_train)
@@ -271,7 +387,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--case", nargs="+", default=["case1"])
     p.add_argument("--exploration", nargs="+", choices=EXPLORATIONS, default=list(EXPLORATIONS))
     p.add_argument("--sync", nargs="+", choices=SYNCS, default=list(SYNCS))
-    p.add_argument("--seed", nargs="+", type=int, default=[3007])
+    p.add_argument("--seed", nargs="+", type=_seed, default=[3007])
     p.add_argument("--runs-file", metavar="YAML",
                    help="a file {runs: [{case, exploration, sync, seed}, ...]} instead of a grid")
     p.add_argument("--out", default="results/runs", help="root of the run directories")
@@ -279,11 +395,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_train_batch)
 
     p = sub.add_parser("bench", help="training speed benchmark (prints a table)")
-    p.add_argument("--episodes", type=int, default=5000)
+    p.add_argument("--episodes", type=_positive_int, default=5000,
+                   help="episodes per run (default 5000)")
     p.add_argument("--which", nargs="+", choices=("a", "b", "c"), default=["a", "b"],
                    help="a: one run; b: 30 runs (6 variants x 5 seeds); c: 240 runs")
     p.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto")
-    p.add_argument("--threads", type=int, default=None,
+    p.add_argument("--threads", type=_positive_int, default=None,
                    help="torch threads (default: all cores)")
     p.add_argument("--case", default="release")
     _add_cases_flag(p)
@@ -296,7 +413,7 @@ def main(argv=None) -> int:
         args = build_parser().parse_args(argv)
         return args.func(args)
     except (UsageError, CaseError) as e:
-        print(f"raddqn: {e}" if not str(e).startswith("raddqn") else str(e), file=sys.stderr)
+        print(f"raddqn: {_one_line(e)}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("raddqn: interrupted", file=sys.stderr)
@@ -304,4 +421,8 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # run the package's own module: under ``python -m raddqn.cli`` this file is ``__main__``,
+    # and bench.py raises ``raddqn.cli.UsageError``, which ``__main__.main`` would not catch
+    from raddqn.cli import main as _main
+
+    sys.exit(_main())

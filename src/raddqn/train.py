@@ -95,9 +95,33 @@ class Hyper:
     chunk: int = 128  #: ticks per refill of each run's random streams (part of the stream)
 
     def __post_init__(self):
-        for k in ("episodes", "batch_size", "replay_size", "sync_every", "max_moves", "chunk"):
-            if not (isinstance(getattr(self, k), int) and getattr(self, k) > 0):
+        for f in fields(self):
+            v, default = getattr(self, f.name), f.default
+            if isinstance(default, bool):
+                ok = isinstance(v, bool)
+            elif isinstance(default, int):
+                ok = isinstance(v, int) and not isinstance(v, bool)
+            elif isinstance(default, float):
+                ok = isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+            elif isinstance(default, str):
+                ok = isinstance(v, str)
+            else:  # pairs of numbers
+                ok = (isinstance(v, tuple) and len(v) == len(default)
+                      and all(isinstance(x, type(d)) and not isinstance(x, bool)
+                              for x, d in zip(v, default, strict=True)))
+            if not ok:
+                raise ValueError(f"hyperparameter {f.name} must be like {default!r}, got {v!r}")
+        for k in ("episodes", "batch_size", "replay_size", "sync_every", "max_moves", "chunk",
+                  "pr_window", "improv_last_wins", "improv_exclude_last"):
+            if getattr(self, k) <= 0:
                 raise ValueError(f"hyperparameter {k} must be a positive integer")
+        if min(self.hidden) <= 0:
+            raise ValueError("hyperparameter hidden must hold positive widths")
+        for k in ("gamma", "eps_start", "eps_min", "pr_threshold", "leaky_slope"):
+            if not 0 <= getattr(self, k) <= 1:
+                raise ValueError(f"hyperparameter {k} must lie in [0, 1]")
+        if self.lr < 0 or self.slowness <= 0 or self.adam_eps <= 0:
+            raise ValueError("hyperparameters lr, slowness and adam_eps must not be negative")
         if self.replay_size <= self.batch_size:
             raise ValueError("replay_size must exceed batch_size")
         if self.peek_test not in ("release", "paper"):
@@ -121,10 +145,10 @@ class Hyper:
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(d) - known)
         if unknown:
-            raise ValueError(f"unknown hyperparameter '{unknown[0]}'")
+            raise ValueError(f"unknown hyperparameter {unknown[0]!r}")
         d = dict(d)
         for k in ("hidden", "adam_betas"):
-            if k in d:
+            if isinstance(d.get(k), list):
                 d[k] = tuple(d[k])
         return cls(**d)
 
@@ -170,42 +194,59 @@ class RunResult:
 # The per-run MLP, batched: parameters of all runs are rows of one flat tensor.
 
 
-class FlatMLP:
-    """Shapes and views of the MLP D -> H1 -> LeakyReLU -> H2 -> LeakyReLU -> 8, stored per
-    run as one flat row: [W1 (D, H1), b1, W2 (H1, H2), b2, W3 (H2, 8), b3], each padded to a
-    multiple of 64 floats so elementwise kernels see run-aligned blocks."""
+class MLP:
+    """The network D -> H1 -> LeakyReLU -> H2 -> LeakyReLU -> 8 (section II-B-4) for R runs.
+
+    Parameters are six tensors with a leading run axis, [W1 (R, D, H1), b1, W2 (R, H1, H2), b2,
+    W3 (R, H2, 8), b3], weights stored (in, out). Bias rows are padded to a multiple of 64
+    (padding stays zero) so that every run's block has the same alignment in elementwise
+    kernels whatever the number of runs."""
 
     def __init__(self, d_in: int, hidden: tuple[int, int], n_out: int = len(ACTIONS)):
         h1, h2 = hidden
-        self.shapes = [(d_in, h1), (h1,), (h1, h2), (h2,), (h2, n_out), (n_out,)]
-        self.offsets, off = [], 0
+        self.widths = (h1, h2, n_out)
+        pad = lambda n: -(-n // 64) * 64  # noqa: E731
+        self.shapes = [(d_in, h1), (pad(h1),), (h1, h2), (pad(h2),), (h2, n_out), (pad(n_out),)]
+
+    def zeros(self, R: int, device, dtype) -> list[torch.Tensor]:
+        return [torch.zeros(R, *s, device=device, dtype=dtype) for s in self.shapes]
+
+    def init(self, gen: torch.Generator, device, dtype) -> list[torch.Tensor]:
+        """One run's Xavier-normal weights and zero biases (drawn in nn.Linear's (out, in))."""
+        out = []
         for s in self.shapes:
-            self.offsets.append(off)
-            off += -(-math.prod(s) // 64) * 64
-        self.size = off
-
-    def views(self, flat: torch.Tensor) -> list[torch.Tensor]:
-        R = flat.shape[0]
-        return [flat[:, o:o + math.prod(s)].view(R, *s) for o, s in zip(self.offsets, self.shapes,
-                                                                         strict=True)]
-
-    def init(self, gen: torch.Generator, device, dtype) -> torch.Tensor:
-        """Xavier-normal weights, zero biases (section II-B-4), for one run."""
-        flat = torch.zeros(self.size, dtype=dtype, device=device)
-        for o, s in zip(self.offsets, self.shapes, strict=True):
             if len(s) == 2:
                 std = math.sqrt(2.0 / (s[0] + s[1]))
                 w = torch.randn(s[1], s[0], generator=gen, device=device, dtype=dtype) * std
-                flat[o:o + math.prod(s)] = w.t().reshape(-1)  # stored as (in, out)
-        return flat
+                out.append(w.t().contiguous())
+            else:
+                out.append(torch.zeros(s, device=device, dtype=dtype))
+        return out
 
-    def state_dict(self, row: torch.Tensor) -> dict[str, torch.Tensor]:
+    @staticmethod
+    def stack(runs: Sequence[list[torch.Tensor]]) -> list[torch.Tensor]:
+        return [torch.stack(ts) for ts in zip(*runs, strict=True)]
+
+    def views(self, params: list[torch.Tensor]) -> list[torch.Tensor]:
+        """[W1, b1, W2, b2, W3, b3] with the bias padding cut off."""
+        w = self.widths
+        return [params[0], params[1][:, :w[0]], params[2], params[3][:, :w[1]], params[4],
+                params[5][:, :w[2]]]
+
+    def state_dict(self, params: list[torch.Tensor], lane: int) -> dict[str, torch.Tensor]:
         """One run's parameters with ``nn.Sequential(Linear, LeakyReLU, Linear, LeakyReLU,
         Linear)`` names, loadable with ``torch.load(..., weights_only=True)``."""
-        v = self.views(row[None])
         names = ["0.weight", "0.bias", "2.weight", "2.bias", "4.weight", "4.bias"]
-        return {n: (t[0].t() if t.dim() == 3 else t[0]).contiguous().cpu().clone()
-                for n, t in zip(names, v, strict=True)}
+        return {n: (t[lane].t() if t.dim() == 3 else t[lane]).contiguous().cpu().clone()
+                for n, t in zip(names, self.views(params), strict=True)}
+
+
+def adam_step(params, grads, exp_avg, exp_avg_sq, step: torch.Tensor, h: Hyper) -> None:
+    """One Adam step (PyTorch's update, no weight decay) of every run at once; ``step`` is
+    the step count after this update. Elementwise, so runs cannot affect each other."""
+    torch._fused_adam_(params, grads, exp_avg, exp_avg_sq, [], [step] * len(params), lr=h.lr,
+                       beta1=h.adam_betas[0], beta2=h.adam_betas[1], weight_decay=0.0,
+                       eps=h.adam_eps, amsgrad=False, maximize=False)
 
 
 def forward(views, x: torch.Tensor, slope: float, keep: bool = False):
@@ -229,16 +270,16 @@ def mse_grad(views, grads, x, a, y, slope: float) -> torch.Tensor:
     diff = qa - y
     loss = (diff * diff).mean(1)
     dq = torch.zeros_like(q).scatter_(2, a[..., None], (2.0 / x.shape[1]) * diff[..., None])
-    torch.bmm(h2.transpose(1, 2), dq, out=gW3)
-    torch.sum(dq, 1, out=gb3)
+    torch.bmm(h2.transpose(1, 2), dq, out=gW3)  # weight gradients: contiguous outputs
+    gb3.copy_(dq.sum(1))
     dz2 = torch.bmm(dq, W3.transpose(1, 2))
     dz2 = torch.where(z2 > 0, dz2, dz2 * slope)
     torch.bmm(h1.transpose(1, 2), dz2, out=gW2)
-    torch.sum(dz2, 1, out=gb2)
+    gb2.copy_(dz2.sum(1))
     dz1 = torch.bmm(dz2, W2.transpose(1, 2))
     dz1 = torch.where(z1 > 0, dz1, dz1 * slope)
     torch.bmm(x.transpose(1, 2), dz1, out=gW1)
-    torch.sum(dz1, 1, out=gb1)
+    gb1.copy_(dz1.sum(1))
     return loss
 
 
@@ -360,22 +401,24 @@ class Trainer:
         self.improv = torch.tensor([s.sync == "improvised" for s in lane_specs], device=dev)
 
         # networks, Adam
-        self.mlp = FlatMLP(D, h.hidden)
+        self.mlp = MLP(D, h.hidden)
         self.gens = [run_generator(s.seed, dev) for s in lane_specs]
-        self.P = torch.stack([self.mlp.init(g, dev, dt) for g in self.gens])
-        self.P_target = self.P.clone()
-        self.G = torch.zeros_like(self.P)
-        self.m = torch.zeros_like(self.P)
-        self.v = torch.zeros_like(self.P)
+        self.P = self.mlp.stack([self.mlp.init(g, dev, dt) for g in self.gens])
+        self.P_target = [t.clone() for t in self.P]
+        self.G = self.mlp.zeros(R, dev, dt)
+        self.m = self.mlp.zeros(R, dev, dt)
+        self.v = self.mlp.zeros(R, dev, dt)
         self.adam_step = torch.zeros((), dtype=dt, device=dev)
+        self._bind()
 
         # replay memory (the fill level is the same for every lane: one move per tick)
         M = h.replay_size
         self.S = torch.zeros(R, M, D, dtype=dt, device=dev)
         self.S2 = torch.zeros(R, M, D, dtype=dt, device=dev)
-        self.A = torch.zeros(R, M, dtype=torch.long, device=dev)
-        self.Rw = torch.zeros(R, M, dtype=dt, device=dev)
-        self.Dn = torch.zeros(R, M, dtype=dt, device=dev)
+        # per slot: action, reward, gamma (1 - done), and the cached max_a' Q_target(s', a'),
+        # computed when the transition is stored and for the whole memory at each target
+        # update: target values change only then, so no minibatch needs a target forward.
+        self.ARQ = torch.zeros(R, M, 4, dtype=dt, device=dev)
         self.count = 0
         self.ptr = 0
         self.slot_ids = torch.arange(M, device=dev, dtype=torch.int32)
@@ -411,6 +454,12 @@ class Trainer:
         self._flushed = 0
         self.results: dict[int, RunResult] = {}
 
+    def _bind(self) -> None:
+        """Views of the flat parameter rows (valid until the rows are reallocated)."""
+        self.vP, self.vG = self.mlp.views(self.P), self.mlp.views(self.G)
+        self.vT = self.mlp.views(self.P_target)
+        self.any_improv = bool(self.improv.any())
+
     # ---------------------------------------------------------------------------- streams --
     def _refill(self) -> None:
         T, M = self.h.chunk, self.h.replay_size
@@ -433,11 +482,10 @@ class Trainer:
         if k == 0:
             self._refill()
             self._flushed = 0
-        views = self.mlp.views(self.P)
 
         # 1. act (Algorithm 1)
         mask = env.mask
-        q = forward(views, self.obs[:, None], h.leaky_slope)[:, 0]
+        q = forward(self.vP, self.obs[:, None], h.leaky_slope)[:, 0]
         greedy = greedy_valid(q, mask)
         rand_a = random_valid(mask, self.t_v[k])
         explore = self.t_u[k] < self.eps
@@ -455,12 +503,11 @@ class Trainer:
         p = self.ptr
         self.S[:, p] = self.obs
         self.S2[:, p] = s2
-        self.A[:, p] = action
-        self.Rw[:, p] = r
-        self.Dn[:, p] = won.to(self.dtype)
+        q_next = forward(self.vT, s2[:, None], h.leaky_slope)[:, 0].amax(1)
+        self.ARQ[:, p] = torch.stack([action.to(self.dtype), r, h.gamma * ~won, q_next], 1)
         self.ptr = (p + 1) % h.replay_size
         self.count = min(self.count + 1, h.replay_size)
-        self._code_buf[k] = (cell * 4 + atype).int()
+        self._code_buf[k] = cell * 4 + atype
         self.unsynced += 1
 
         # 3. learn
@@ -468,16 +515,12 @@ class Trainer:
         if self.count > h.batch_size:
             idx = sample_minibatch(self.t_keys[k], self.count, h.batch_size)
             bi = rows[:, None]
-            with torch.no_grad():
-                q2 = forward(self.mlp.views(self.P_target), self.S2[bi, idx], h.leaky_slope)
-                y = td_target(self.Rw[bi, idx], self.Dn[bi, idx], q2, h.gamma)
-                loss = mse_grad(views, self.mlp.views(self.G), self.S[bi, idx], self.A[bi, idx],
-                                y, h.leaky_slope)
-                self.adam_step += 1
-                torch._fused_adam_([self.P], [self.G], [self.m], [self.v], [], [self.adam_step],
-                                   lr=h.lr, beta1=h.adam_betas[0], beta2=h.adam_betas[1],
-                                   weight_decay=0.0, eps=h.adam_eps, amsgrad=False,
-                                   maximize=False)
+            arq = self.ARQ[bi, idx]
+            y = arq[..., 1] + arq[..., 2] * arq[..., 3]  # r + gamma (1 - done) max Q_target
+            loss = mse_grad(self.vP, self.vG, self.S[bi, idx], arq[..., 0].long(), y,
+                            h.leaky_slope)
+            self.adam_step += 1
+            adam_step(self.P, self.G, self.m, self.v, self.adam_step, h)
             self.bad |= ~torch.isfinite(loss)
             # 4. sync (Algorithm 2), checked after every training step
             self._sync()
@@ -506,17 +549,26 @@ class Trainer:
             self._flush()
 
     def _sync(self) -> None:
-        regular, fast, slow, self.sf = sync_decision(
-            self.unsynced, self.improv, self.ep, self.wins, self.rwf, self.rwf_new_max,
-            self.win_steps, self.steps_hist, self.steps_total, self.sf, self.h)
-        upd = regular | fast | slow
+        h = self.h
+        if self.any_improv:
+            regular, fast, slow, self.sf = sync_decision(
+                self.unsynced, self.improv, self.ep, self.wins, self.rwf, self.rwf_new_max,
+                self.win_steps, self.steps_hist, self.steps_total, self.sf, h)
+            upd = regular | fast | slow
+        else:
+            regular = upd = self.unsynced % h.sync_every == 0
         if bool(upd.any()):
             idx = upd.nonzero()[:, 0]
-            self.P_target[idx] = self.P[idx]
+            for t, tt in zip(self.P, self.P_target, strict=True):
+                tt[idx] = t[idx]
+            n = self.count
+            vT = self.mlp.views([t[idx] for t in self.P_target])
+            self.ARQ[idx, :n, 3] = forward(vT, self.S2[idx, :n], h.leaky_slope).amax(2)
             self.unsynced = torch.where(upd, 0, self.unsynced)
-            self.acc[:, 8] += fast.double()
-            self.acc[:, 9] += slow.double()
             self.acc[:, 10] += regular.double()
+            if self.any_improv:
+                self.acc[:, 8] += fast.double()
+                self.acc[:, 9] += slow.double()
 
     def _end_episodes(self, ended: torch.Tensor, won: torch.Tensor) -> None:
         h = self.h
@@ -570,7 +622,7 @@ class Trainer:
             spec = self.specs[run]
             self.results[run] = RunResult(
                 spec=spec, case=self.cases[run], logs=logs, codes=codes[:moves].astype(np.int32),
-                params=self.mlp.state_dict(self.P[lane]), moves=moves,
+                params=self.mlp.state_dict(self.P, lane), moves=moves,
                 status="error" if bad else "complete",
                 error=(f"run {spec.name}: loss became NaN or infinite during episode {n_ep + 1}"
                        if bad else ""),
@@ -585,7 +637,8 @@ class Trainer:
             keep = sorted(keep + [ghost])
         self._select(keep)
 
-    _LANE = ("expl", "improv", "P", "P_target", "G", "m", "v", "S", "S2", "A", "Rw", "Dn",
+    _PARAMS = ("P", "P_target", "G", "m", "v")
+    _LANE = ("expl", "improv", "S", "S2", "ARQ",
              "obs", "prev_r", "first", "eps", "ep", "wins", "win_hist", "rwf", "rwf_best",
              "rwf_new_max", "win_steps", "steps_hist", "steps_total", "unsynced", "sf", "acc",
              "disc", "logs", "bad")
@@ -595,6 +648,8 @@ class Trainer:
         idx = torch.tensor(keep, device=self.device)
         for name in self._LANE:
             setattr(self, name, getattr(self, name)[idx])
+        for name in self._PARAMS:
+            setattr(self, name, [t[idx] for t in getattr(self, name)])
         for name in ("t_u", "t_v", "t_noise", "t_keys", "_code_buf"):
             setattr(self, name, getattr(self, name)[:, idx])
         self.env.select(idx)
@@ -604,6 +659,7 @@ class Trainer:
         self.R = len(keep)
         self._rows = torch.arange(self.R, device=self.device)
         self.real = torch.tensor([r >= 0 for r in self.lane_run], device=self.device)
+        self._bind()
 
     # ------------------------------------------------------------------------ checkpoints --
     def at_chunk_boundary(self) -> bool:
@@ -614,6 +670,7 @@ class Trainer:
         Taken between chunks, when the run's random streams hold nothing unused."""
         assert self.at_chunk_boundary()
         st = {n: getattr(self, n)[lane].cpu().clone() for n in self._LANE}
+        st.update({n: [t[lane].cpu().clone() for t in getattr(self, n)] for n in self._PARAMS})
         st.update({f"env_{n}": getattr(self.env, n)[lane].cpu().clone() for n in self._ENV})
         st["generator"] = self.gens[lane].get_state()
         codes = self._codes[lane]
@@ -633,12 +690,15 @@ class Trainer:
         self.tick_no, self.count, self.ptr = next(iter(ticks))
         for n in self._LANE:
             setattr(self, n, torch.stack([st[n] for st in states]).to(self.device))
+        for n in self._PARAMS:
+            setattr(self, n, [t.to(self.device) for t in self.mlp.stack([st[n] for st in states])])
         for n in self._ENV:
             setattr(self.env, n, torch.stack([st[f"env_{n}"] for st in states]).to(self.device))
         for g, st in zip(self.gens, states, strict=True):
             g.set_state(st["generator"])
         self._codes = [[st["codes"].numpy()] for st in states]
         self.adam_step = states[0]["adam_step"].to(self.device)
+        self._bind()
 
     @property
     def finished(self) -> bool:
