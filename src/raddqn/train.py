@@ -273,11 +273,11 @@ def mse_grad(views, grads, x, a, y, slope: float) -> torch.Tensor:
     torch.bmm(h2.transpose(1, 2), dq, out=gW3)  # weight gradients: contiguous outputs
     gb3.copy_(dq.sum(1))
     dz2 = torch.bmm(dq, W3.transpose(1, 2))
-    dz2 = torch.where(z2 > 0, dz2, dz2 * slope)
+    dz2 = torch.ops.aten.leaky_relu_backward(dz2, z2, slope, False)
     torch.bmm(h1.transpose(1, 2), dz2, out=gW2)
     gb2.copy_(dz2.sum(1))
     dz1 = torch.bmm(dz2, W2.transpose(1, 2))
-    dz1 = torch.where(z1 > 0, dz1, dz1 * slope)
+    dz1 = torch.ops.aten.leaky_relu_backward(dz1, z1, slope, False)
     torch.bmm(x.transpose(1, 2), dz1, out=gW1)
     gb1.copy_(dz1.sum(1))
     return loss
