@@ -1,10 +1,17 @@
-# Snakemake workflow of the RadDQN replication suite: a stub for now.
+# Snakemake workflow of the RadDQN replication suite.
 #
-# The real workflow (training runs, ground truth, metrics and the paper's figures) comes with
-# the workflow issue. Until then `rule all` asks for nothing, so `snakemake -n` and `snakemake`
-# do nothing and write nothing.
+#   snakemake --cores 2 all
+#
+# Today the workflow computes the ground truth of every case (rules/ground_truth.smk). The
+# training grid, Table II, the paper comparison, the CI tolerance check and the figures come
+# with the workflow and figures issues, as rules/{train,aggregate,tables,figures,check}.smk.
+
+configfile: "config/config.yaml"
+
+
+include: "rules/ground_truth.smk"
 
 
 rule all:
     input:
-        [],
+        expand("results/ground_truth/{case}.json", case=config["cases"]),
