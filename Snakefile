@@ -1,17 +1,34 @@
 # Snakemake workflow of the RadDQN replication suite.
 #
-#   snakemake --cores 2 all
+#   snakemake --cores 2 all                        the whole study (config/config.yaml)
+#   snakemake --cores 2 --profile profiles/quick check    the CI tolerance check (small grid)
+#   snakemake --cores 2 paper_check                Table II against the paper's, after `all`
+#   snakemake --cores 2 results/table2.md          one target and only what it needs
+#   snakemake --report results/report.html         the report, after `all`
 #
-# Today the workflow computes the ground truth of every case (rules/ground_truth.smk). The
-# training grid, Table II, the paper comparison, the CI tolerance check and the figures come
-# with the workflow and figures issues, as rules/{train,aggregate,tables,figures,check}.smk.
+# Stages, one file each under rules/: ground_truth, train, aggregate, tables, check.
+# Every option lives in config/config.yaml, validated by config/schema.yaml before any job.
+
+from snakemake.utils import min_version
+
+min_version("8.0")
+
 
 configfile: "config/config.yaml"
 
 
+include: "rules/common.smk"
 include: "rules/ground_truth.smk"
+include: "rules/train.smk"
+include: "rules/aggregate.smk"
+include: "rules/tables.smk"
+include: "rules/check.smk"
+
+
+report: "report/workflow.rst"
 
 
 rule all:
     input:
-        expand("results/ground_truth/{case}.json", case=config["cases"]),
+        ALL_TARGETS,
+    default_target: True

@@ -1,11 +1,12 @@
-# Ground truth (paper section II-C) and the certified optimum of the agent's objective.
+# Ground truth (paper section II-C) and the certified optimum of the agent's objective,
+# under the same reward as the case's training runs.
 
 
 rule ground_truth:
     output:
-        "results/ground_truth/{case}.json",
+        f"{ROOT}/ground_truth/{{case}}.json",
     log:
-        "results/logs/ground_truth/{case}.log",
+        f"{ROOT}/logs/ground_truth/{{case}}.log",
     threads: 1
     resources:
         cpus=1,
@@ -14,7 +15,10 @@ rule ground_truth:
     conda:
         "../envs/raddqn.yaml"
     params:
-        cases=config.get("cases_file", "config/cases.yaml"),
+        cases=config["cases_file"],
+        reward=lambda wc: "--reward-mode {} --n {}".format(
+            case_hyper(wc.case).get("reward_mode", "release"),
+            case_hyper(wc.case).get("reward_n", 1.0)),
     shell:
-        "raddqn ground-truth {wildcards.case} --json --cases {params.cases} "
+        "raddqn ground-truth {wildcards.case} --json --cases {params.cases} {params.reward} "
         "> {output} 2> {log}"

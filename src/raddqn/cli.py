@@ -306,11 +306,41 @@ def _runs_file_specs(path) -> list:
     return specs
 
 
+def _run_name_spec(name: str):
+    """The run of a name CASE/EXPLORATION-SYNC/seedSEED (a run directory below the root)."""
+    parts = name.strip("/").split("/")
+    variant = parts[1].split("-") if len(parts) == 3 else []
+    if len(variant) != 2 or not parts[2].startswith("seed"):
+        raise UsageError(f"--run {name}: expected CASE/EXPLORATION-SYNC/seedSEED, "
+                         "e.g. case1/restricted-vanilla/seed3007")
+    try:
+        seed = _seed(parts[2][4:])
+    except argparse.ArgumentTypeError as e:
+        raise UsageError(f"--run {name}: seed: {e}") from None
+    from .train import EXPLORATIONS, SYNCS
+
+    for k, v, allowed in (("exploration", variant[0], EXPLORATIONS),
+                          ("sync", variant[1], SYNCS)):
+        if v not in allowed:
+            raise UsageError(f"--run {name}: {k} must be one of {', '.join(allowed)}, got {v!r}")
+    return _spec(parts[0], variant[0], variant[1], seed)
+
+
 def cmd_train_batch(args) -> int:
     from .results import run_dir
 
+    if args.runs_file and args.run:
+        raise UsageError("train-batch: give --runs-file or --run, not both")
     if args.runs_file:
         specs = _runs_file_specs(args.runs_file)
+    elif args.run:
+        specs, seen = [], set()
+        for name in args.run:
+            spec = _run_name_spec(name)
+            if spec.name in seen:
+                raise UsageError(f"--run {name}: listed twice")
+            seen.add(spec.name)
+            specs.append(spec)
     else:
         specs = [_spec(c, e, s, seed) for c in args.case for e in args.exploration
                  for s in args.sync for seed in args.seed]
@@ -383,16 +413,23 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("train-batch", help="train many runs in one process (lockstep batch)",
                        description="Train the grid --case x --exploration x --sync x --seed, "
-                       "or the runs listed in --runs-file, into OUT/{case}/{exp}-{sync}/seed{s}.")
+                       "the runs named by --run, or those listed in --runs-file, into "
+                       "OUT/{case}/{exp}-{sync}/seed{s}.")
     p.add_argument("--case", nargs="+", default=["case1"])
     p.add_argument("--exploration", nargs="+", choices=EXPLORATIONS, default=list(EXPLORATIONS))
     p.add_argument("--sync", nargs="+", choices=SYNCS, default=list(SYNCS))
     p.add_argument("--seed", nargs="+", type=_seed, default=[3007])
     p.add_argument("--runs-file", metavar="YAML",
                    help="a file {runs: [{case, exploration, sync, seed}, ...]} instead of a grid")
+    p.add_argument("--run", nargs="+", metavar="NAME",
+                   help="runs CASE/EXPLORATION-SYNC/seedSEED instead of a grid")
     p.add_argument("--out", default="results/runs", help="root of the run directories")
     _train_flags(p)
     p.set_defaults(func=cmd_train_batch)
+
+    from .cli_study import add_study_commands
+
+    add_study_commands(sub)
 
     p = sub.add_parser("bench", help="training speed benchmark (prints a table)")
     p.add_argument("--episodes", type=_positive_int, default=5000,

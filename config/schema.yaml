@@ -1,0 +1,62 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: Configuration of the RadDQN study workflow (config/config.yaml).
+type: object
+additionalProperties: false
+required: [cases_file, results, cases, explorations, syncs, seeds, episodes, grouping, device,
+           threads, checkpoint_every, window, table2_cases, dnc, bootstrap, reference,
+           paper_tolerance]
+properties:
+  cases_file: {type: string, minLength: 1, description: the scenario catalogue}
+  results: {type: string, minLength: 1, description: root of the workflow's outputs}
+  cases:
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {type: string, pattern: "^[A-Za-z0-9_]+$"}
+  explorations:
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {enum: [vanilla, restricted, partial]}
+  syncs:
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {enum: [vanilla, improvised]}
+  seeds:
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {type: integer, minimum: 0, maximum: 18446744073709551615}
+  episodes: {type: integer, minimum: 1}
+  hyper: {type: object, description: "raddqn.train.Hyper fields (checked by the trainer's own rules)"}
+  case_hyper:
+    type: object
+    additionalProperties: {type: object}
+  grouping: {enum: [case, variant, run]}
+  device: {enum: [auto, cpu, cuda]}
+  threads: {type: integer, minimum: 1}
+  checkpoint_every: {type: integer, minimum: 1}
+  window: {type: integer, minimum: 1}
+  table2_cases:
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {type: string}
+  dnc:
+    type: object
+    additionalProperties: false
+    required: [last_episodes, min_win_rate]
+    properties:
+      last_episodes: {type: integer, minimum: 1}
+      min_win_rate: {type: number, minimum: 0, maximum: 1}
+  bootstrap:
+    type: object
+    additionalProperties: false
+    required: [resamples, confidence, seed]
+    properties:
+      resamples: {type: integer, minimum: 100}
+      confidence: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+      seed: {type: integer, minimum: 0}
+  reference: {type: string}
+  paper_tolerance: {type: number, exclusiveMinimum: 0}

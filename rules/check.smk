@@ -1,0 +1,38 @@
+# Checks: the CI tolerance check (reduced grid vs committed reference values) and the
+# paper check (the full grid's Table II vs the paper's). Both print their table; neither has
+# an output file, so each runs every time it is asked for.
+
+
+rule check:
+    input:
+        runs=f"{ROOT}/summary/runs.csv",
+        reference=config["reference"],
+    log:
+        f"{ROOT}/logs/check/check.log",
+    threads: 1
+    resources:
+        cpus=1,
+        mem_mb=1000,
+        runtime=2,
+    conda:
+        "../envs/raddqn.yaml"
+    shell:
+        "raddqn check --summary {input.runs} --reference {input.reference} 2>&1 | tee {log}"
+
+
+rule paper_check:
+    input:
+        table=f"{ROOT}/table2.csv",
+        paper="config/paper/table2.csv",
+    log:
+        f"{ROOT}/logs/check/paper_check.log",
+    threads: 1
+    resources:
+        cpus=1,
+        mem_mb=1000,
+        runtime=2,
+    conda:
+        "../envs/raddqn.yaml"
+    shell:
+        "raddqn paper-check --table {input.table} --paper {input.paper} "
+        "--tolerance {config[paper_tolerance]} 2>&1 | tee {log}"

@@ -1,0 +1,99 @@
+# Shared helpers: config checks, the run grid, run directories and the training groups.
+
+import json
+import sys
+
+import yaml
+from snakemake.utils import validate
+
+
+def _config_error(field, reason):
+    # one line, before any job: the file, the field and the reason
+    sys.exit(f"config error: {CONFIG_NAME}: {field}: {reason}")
+
+
+CONFIG_NAME = (workflow.configfiles[-1] if workflow.configfiles else "config/config.yaml")
+# `--config seeds=[1,2]` hands list items over as strings: take integer-looking ones as integers
+if isinstance(config.get("seeds"), list):
+    config["seeds"] = [int(s) if isinstance(s, str) and s.strip().isdigit() else s
+                       for s in config["seeds"]]
+try:
+    validate(config, "../config/schema.yaml")
+except Exception as e:  # snakemake.exceptions.WorkflowError wrapping a jsonschema error
+    cause = e.__cause__ or e.__context__ or e
+    where = "/".join(str(p) for p in getattr(cause, "absolute_path", [])) or "(top level)"
+    _config_error(where, str(getattr(cause, "message", cause)).splitlines()[0])
+
+ROOT = config["results"].rstrip("/")
+CASES = list(config["cases"])
+EXPLORATIONS = list(config["explorations"])
+SYNCS = list(config["syncs"])
+SEEDS = list(config["seeds"])
+VARIANTS = [f"{e}-{s}" for e in EXPLORATIONS for s in SYNCS]
+TABLE_CASES = list(config["table2_cases"])
+RUN_FILES = ["run.json", "episodes.csv", "trajectories.npz", "visits.npz", "greedy.json",
+             "model.pt"]
+
+try:
+    with open(config["cases_file"], encoding="utf-8") as f:
+        _catalogue = (yaml.safe_load(f) or {}).get("cases") or {}
+except OSError as e:
+    _config_error("cases_file", f"cannot read {config['cases_file']} ({e.strerror})")
+for _field, _ids in (("cases", CASES), ("table2_cases", TABLE_CASES),
+                     ("case_hyper", list(config.get("case_hyper", {})))):
+    for _c in _ids:
+        if _c not in _catalogue:
+            _config_error(_field, f"unknown case {_c!r} (not in {config['cases_file']})")
+for _c in TABLE_CASES:
+    if _c not in CASES:
+        _config_error("table2_cases", f"case {_c!r} is not in cases, so it is not trained")
+
+
+def case_hyper(case):
+    """Hyperparameters of a case's runs: `hyper`, then `case_hyper[case]`, then episodes."""
+    h = dict(config.get("hyper") or {})
+    h.update((config.get("case_hyper") or {}).get(case, {}))
+    h["episodes"] = config["episodes"]
+    return h
+
+
+try:  # the trainer's own rules, when the package is importable here (the default path)
+    from raddqn.train import Hyper
+
+    for _c in CASES:
+        try:
+            Hyper.from_dict(case_hyper(_c))
+        except (TypeError, ValueError) as e:
+            _config_error("hyper" if _c not in config.get("case_hyper", {}) else
+                          f"case_hyper/{_c}", str(e))
+except ImportError:
+    pass
+
+
+def run_dir(case, variant, seed):
+    return f"{ROOT}/runs/{case}/{variant}/seed{seed}"
+
+
+def run_files(case, variant, seed, files=RUN_FILES):
+    return [f"{run_dir(case, variant, seed)}/{f}" for f in files]
+
+
+def case_runs(case, files=RUN_FILES):
+    return [p for v in VARIANTS for s in SEEDS for p in run_files(case, v, s, files)]
+
+
+def set_flags(case):
+    """`--set KEY=VALUE` flags of a case's hyperparameters (values as JSON, which is YAML)."""
+    h = case_hyper(case)
+    h.pop("episodes")
+    return " ".join(f"--set {k}={json.dumps(v, separators=(',', ':'))!r}"
+                    for k, v in sorted(h.items()))
+
+
+ALL_TARGETS = [
+    *[p for c in CASES for p in case_runs(c, ["run.json"])],
+    f"{ROOT}/summary/runs.csv",
+    f"{ROOT}/table2.md",
+    f"{ROOT}/paper_comparison.md",
+    f"{ROOT}/report/fidelity.csv",
+]

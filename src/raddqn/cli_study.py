@@ -1,0 +1,244 @@
+"""The study commands of ``raddqn`` (the workflow's aggregation, tables and checks stages):
+``summarize``, ``concat``, ``table2``, ``compare``, ``check`` and ``paper-check``.
+
+Like the rest of the command line, bad input is one line on stderr and exit code 2; ``check``
+and ``paper-check --strict`` exit with 1 when numbers drift.
+"""
+
+from __future__ import annotations
+
+import json
+import shlex
+import sys
+from pathlib import Path
+
+__all__ = ["add_study_commands"]
+
+
+def _usage(msg):
+    from .cli import UsageError
+
+    return UsageError(msg)
+
+
+def _csv(path):
+    import pandas as pd
+
+    try:
+        return pd.read_csv(path, comment="#")
+    except FileNotFoundError:
+        raise _usage(f"{path}: no such file") from None
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as e:
+        raise _usage(f"{path}: not a readable CSV table ({str(e).splitlines()[0]})") from None
+
+
+def _need(df, path, columns):
+    missing = [c for c in columns if c not in df.columns]
+    if missing:
+        raise _usage(f"{path}: missing columns {', '.join(missing)}")
+
+
+def _ground_truths(paths, cases_file) -> dict:
+    from .cases import get_case
+
+    out = {}
+    for p in paths:
+        try:
+            g = json.loads(Path(p).read_text())
+        except FileNotFoundError:
+            raise _usage(f"{p}: no such file") from None
+        except (json.JSONDecodeError, UnicodeDecodeError) as e:
+            raise _usage(f"{p}: not a ground-truth JSON file ({e})") from None
+        if not isinstance(g, dict) or not {"case", "dijkstra", "optimum"} <= set(g):
+            raise _usage(f"{p}: not a ground-truth JSON file (needs case, dijkstra, optimum)")
+        g["grid_size"] = get_case(g["case"], cases_file).grid_size
+        out[g["case"]] = g
+    return out
+
+
+def cmd_summarize(args) -> int:
+    from .summary import summarize_case, write_table
+
+    gts = _ground_truths([args.ground_truth], args.cases)
+    (gt,) = gts.values()
+    for d in args.run_dir:
+        if not (Path(d) / "run.json").exists():
+            raise _usage(f"{d}: not a finished run directory (no run.json)")
+    try:
+        runs, eps = summarize_case(args.run_dir, gt, args.window, args.dnc_last, args.dnc_win)
+    except ValueError as e:
+        raise _usage(str(e)) from None
+    out = Path(args.out)
+    write_table(eps, out / "episodes.csv.gz")
+    write_table(runs, out / "runs.csv")
+    return 0
+
+
+def cmd_concat(args) -> int:
+    import pandas as pd
+
+    from .summary import write_table
+
+    write_table(pd.concat([_csv(p) for p in args.inputs], ignore_index=True), args.out)
+    return 0
+
+
+def cmd_table2(args) -> int:
+    import pandas as pd
+
+    from .results import atomic_write
+    from .tables import METRICS, table2, to_latex, to_markdown
+
+    runs = pd.concat([_csv(p) for p in args.runs], ignore_index=True)
+    _need(runs, args.runs[0], ["case", "exploration", "sync", "dnc"]
+          + [m for m, _ in METRICS.values()])
+    missing = [c for c in args.cases if c not in set(runs["case"])]
+    if missing:
+        raise _usage(f"{' '.join(args.runs)}: no runs of case {missing[0]}")
+    dnc_rule = (f"DNC: more than half of the seeds did not converge (win rate over the last "
+                f"{args.dnc_last} episodes below {args.dnc_win:.0%}, or a final greedy path "
+                "that misses the exit).")
+    for name, (metric, definition) in METRICS.items():
+        t = table2(runs, metric, args.cases, args.confidence, args.resamples, args.seed)
+        stem = args.out_prefix + ("" if name == "main" else f"_{name}")
+        title = "Table II" + ("" if name == "main" else ", final greedy policy")
+        caption = (f"{definition[0].upper()}{definition[1:]}, mean over seeds "
+                   f"[{args.confidence:.0%} bootstrap CI] per exploration and sync variant. "
+                   + dnc_rule)
+        for ext, text in ((".md", to_markdown(t, title, definition, args.confidence, dnc_rule)),
+                          (".tex", to_latex(t, caption))):
+            atomic_write(Path(stem + ext), lambda p, text=text: Path(p).write_text(text))
+        atomic_write(Path(stem + ".csv"), lambda p, t=t: t.to_csv(p, index=False,
+                                                                  float_format="%.6g"))
+    return 0
+
+
+def cmd_compare(args) -> int:
+    from .compare import paper_comparison
+    from .results import atomic_write
+    from .tables import read_paper_table
+
+    runs, t = _csv(args.runs), _csv(args.table)
+    paper = read_paper_table(args.paper) if Path(args.paper).exists() else None
+    if paper is None:
+        raise _usage(f"{args.paper}: no such file")
+    gts = _ground_truths(args.ground_truth, args.cases)
+    text = paper_comparison(runs, t, paper, gts, args.confidence)
+    atomic_write(Path(args.out), lambda p: Path(p).write_text(text))
+    return 0
+
+
+def cmd_check(args) -> int:
+    from .check import check_table, format_check, load_reference, write_reference
+
+    runs = _csv(args.summary)
+    if args.write_reference:
+        cmd = "raddqn check " + " ".join(shlex.quote(a) for a in sys.argv[2:])
+        write_reference(runs, args.write_reference, cmd)
+        print(f"wrote {args.write_reference}")
+        return 0
+    if not args.reference:
+        raise _usage("check: give --reference FILE (or --write-reference FILE)")
+    try:
+        ref = load_reference(args.reference)
+    except FileNotFoundError:
+        raise _usage(f"{args.reference}: no such file") from None
+    except ValueError as e:
+        raise _usage(str(e)) from None
+    t = check_table(runs, ref)
+    text = format_check(t)
+    print(text, end="")
+    if args.out and bool(t["pass"].all()):
+        from .results import atomic_write
+
+        atomic_write(Path(args.out), lambda p: Path(p).write_text(text))
+    return 0 if bool(t["pass"].all()) else 1
+
+
+def cmd_paper_check(args) -> int:
+    from .compare import paper_check
+    from .tables import read_paper_table
+
+    t = _csv(args.table)
+    if not Path(args.paper).exists():
+        raise _usage(f"{args.paper}: no such file")
+    text, bad = paper_check(t, read_paper_table(args.paper), args.tolerance)
+    print(text, end="")
+    return 1 if (bad and args.strict) else 0
+
+
+def add_study_commands(sub) -> None:
+    from .cli import _add_cases_flag, _positive_int
+
+    def prob(text):
+        import argparse
+
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        if not 0 < v < 1:
+            raise argparse.ArgumentTypeError(f"must lie strictly between 0 and 1, got {v}")
+        return v
+
+    def dnc_flags(p):
+        p.add_argument("--dnc-last", type=_positive_int, default=500, metavar="N",
+                       help="DNC test: win rate over a run's last N episodes (default 500)")
+        p.add_argument("--dnc-win", type=prob, default=0.5, metavar="RATE",
+                       help="DNC test: ... below RATE (default 0.5)")
+
+    p = sub.add_parser("summarize", help="tidy tables of one case's finished runs")
+    p.add_argument("--run-dir", nargs="+", required=True, metavar="DIR")
+    p.add_argument("--ground-truth", required=True, metavar="JSON",
+                   help="the case's `raddqn ground-truth --json` output")
+    p.add_argument("--window", type=_positive_int, default=100,
+                   help="moving-average window in episodes (default 100)")
+    dnc_flags(p)
+    p.add_argument("--out", required=True, metavar="DIR",
+                   help="writes DIR/runs.csv and DIR/episodes.csv.gz")
+    _add_cases_flag(p)
+    p.set_defaults(func=cmd_summarize)
+
+    p = sub.add_parser("concat", help="concatenate CSV tables (plain or .gz)")
+    p.add_argument("--out", required=True)
+    p.add_argument("inputs", nargs="+")
+    p.set_defaults(func=cmd_concat)
+
+    p = sub.add_parser("table2", help="Table II (CSV, Markdown, LaTeX) from the run summary")
+    p.add_argument("--runs", nargs="+", required=True, metavar="CSV",
+                   help="the summary's runs.csv (several are concatenated)")
+    p.add_argument("--cases", nargs="+", default=["case1", "case2", "case3", "case4", "case5"],
+                   help="table rows (default case1-case5)")
+    p.add_argument("--out-prefix", default="results/table2",
+                   help="writes PREFIX.{csv,md,tex} and PREFIX_greedy.{csv,md,tex}")
+    p.add_argument("--confidence", type=prob, default=0.95)
+    p.add_argument("--resamples", type=_positive_int, default=10000)
+    p.add_argument("--seed", type=int, default=0, help="bootstrap seed")
+    dnc_flags(p)
+    p.set_defaults(func=cmd_table2)
+
+    p = sub.add_parser("compare", help="the paper against the reproduction (Markdown)")
+    p.add_argument("--runs", required=True, metavar="CSV")
+    p.add_argument("--table", required=True, metavar="CSV", help="our table2.csv")
+    p.add_argument("--paper", default="config/paper/table2.csv", metavar="CSV")
+    p.add_argument("--ground-truth", nargs="+", required=True, metavar="JSON")
+    p.add_argument("--confidence", type=prob, default=0.95)
+    p.add_argument("--out", default="results/paper_comparison.md")
+    _add_cases_flag(p)
+    p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser("check", help="reproduced numbers against reference values (exit 1 on "
+                       "drift)")
+    p.add_argument("--summary", required=True, metavar="CSV", help="the summary's runs.csv")
+    p.add_argument("--reference", metavar="CSV", help="reference values to compare with")
+    p.add_argument("--write-reference", metavar="CSV",
+                   help="write reference values from the summary instead of checking")
+    p.add_argument("--out", metavar="FILE", help="also write the table here when all pass")
+    p.set_defaults(func=cmd_check)
+
+    p = sub.add_parser("paper-check", help="our Table II against the paper's, cell by cell")
+    p.add_argument("--table", required=True, metavar="CSV", help="our table2.csv")
+    p.add_argument("--paper", default="config/paper/table2.csv", metavar="CSV")
+    p.add_argument("--tolerance", type=float, default=0.15)
+    p.add_argument("--strict", action="store_true", help="exit 1 when a cell differs")
+    p.set_defaults(func=cmd_paper_check)

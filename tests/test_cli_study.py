@@ -1,0 +1,84 @@
+"""The study commands on a real (tiny) trained run, and their one-line errors."""
+
+import json
+
+import pandas as pd
+import pytest
+
+from raddqn.cli import main
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    root = tmp_path_factory.mktemp("study")
+    assert main(["train-batch", "--run", "case1/restricted-vanilla/seed3007",
+                 "case1/vanilla-vanilla/seed3007", "--episodes", "40", "--out",
+                 str(root / "runs"), "--quiet"]) == 0
+    gt = root / "case1.json"
+    import contextlib
+    import io
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        assert main(["ground-truth", "case1", "--json"]) == 0
+    gt.write_text(buf.getvalue())
+    return root
+
+
+def test_summarize_table2_compare_check(tiny, capsys):
+    dirs = [str(tiny / "runs/case1" / v / "seed3007")
+            for v in ("restricted-vanilla", "vanilla-vanilla")]
+    out = tiny / "summary"
+    assert main(["summarize", "--run-dir", *dirs, "--ground-truth", str(tiny / "case1.json"),
+                 "--window", "10", "--dnc-last", "10", "--out", str(out)]) == 0
+    runs = pd.read_csv(out / "runs.csv")
+    eps = pd.read_csv(out / "episodes.csv.gz")
+    assert len(runs) == 2 and len(eps) == 80
+    ep_r = pd.read_csv(tiny / "runs/case1/restricted-vanilla/seed3007/episodes.csv")
+    r = runs[runs["exploration"] == "restricted"].iloc[0]
+    assert r["mean_reward_per_step"] == pytest.approx(ep_r["return_per_step"].mean())
+    assert r["win_rate_last"] == pytest.approx(ep_r["win"].iloc[-10:].mean())
+    assert r["frac_random"] + r["frac_model"] + r["frac_converted"] == pytest.approx(1.0)
+    assert runs.loc[runs["exploration"] == "vanilla", "frac_converted"].iloc[0] == 0
+    greedy = json.loads((tiny / "runs/case1/restricted-vanilla/seed3007/greedy.json").read_text())
+    assert bool(r["dnc"]) == (r["win_rate_last"] < 0.5 or not greedy["won"])
+    # a trajectory equal to the Dijkstra path (the anti-diagonal) has Frechet distance 0
+    assert (eps["frechet"] >= 0).all()
+    assert r["gt_dijkstra_discounted_return"] == pytest.approx(1.764, abs=1e-3)
+
+    ref = tiny / "ref.csv"
+    assert main(["check", "--summary", str(out / "runs.csv"), "--write-reference", str(ref)]) == 0
+    capsys.readouterr()
+    assert main(["check", "--summary", str(out / "runs.csv"), "--reference", str(ref)]) == 0
+    assert "10 of 10 numbers within tolerance" in capsys.readouterr().out
+
+    # Table II needs every variant of a case: the two runs fill two cells, the rest are n/a
+    assert main(["table2", "--runs", str(out / "runs.csv"), "--cases", "case1",
+                 "--out-prefix", str(tiny / "t2"), "--resamples", "200"]) == 0
+    t = pd.read_csv(tiny / "t2.csv")
+    assert len(t) == 6 and t["n_seeds"].sum() == 2
+    assert "Table II" in (tiny / "t2.md").read_text()
+    assert main(["compare", "--runs", str(out / "runs.csv"), "--table", str(tiny / "t2.csv"),
+                 "--ground-truth", str(tiny / "case1.json"), "--out",
+                 str(tiny / "cmp.md")]) == 0
+    text = (tiny / "cmp.md").read_text()
+    assert "## The paper's claims" in text and "Case I" in text
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["summarize", "--run-dir", "/nonexistent/run", "--ground-truth", "x.json", "--out", "o"],
+     "no such file"),
+    (["check", "--summary", "/nonexistent.csv", "--reference", "r.csv"], "no such file"),
+    (["table2", "--runs", "/nonexistent.csv"], "no such file"),
+    (["train-batch", "--run", "case1/restricted/seed1"], "expected CASE/EXPLORATION-SYNC"),
+    (["train-batch", "--run", "case1/greedy-vanilla/seed1"], "exploration must be one of"),
+    (["train-batch", "--run", "case1/restricted-vanilla/seedX"], "seed"),
+    (["train-batch", "--run", "case9/restricted-vanilla/seed1"], "case9"),
+    (["paper-check", "--table", "/nonexistent.csv"], "no such file"),
+])
+def test_bad_input_is_one_line(argv, needle, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("raddqn: ") and needle in err
+    assert not any(tmp_path.iterdir())

@@ -1,0 +1,129 @@
+"""The Snakemake workflow, run for real in a copy of the repository's workflow files."""
+
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+BIN = str(Path(sys.executable).parent)
+
+
+@pytest.fixture
+def wf(tmp_path):
+    for name in ("Snakefile", "README.md"):
+        shutil.copy(REPO / name, tmp_path / name)
+    for name in ("rules", "config", "profiles", "report", "envs"):
+        shutil.copytree(REPO / name, tmp_path / name)
+    return tmp_path
+
+
+def smk(wf, *args, timeout=900, check=False):
+    env = {**os.environ, "PATH": BIN + os.pathsep + os.environ.get("PATH", "")}
+    p = subprocess.run([os.path.join(BIN, "snakemake"), "--cores", "2", *args], cwd=wf,
+                       env=env, capture_output=True, text=True, timeout=timeout)
+    if check and p.returncode:
+        raise AssertionError(p.stdout[-3000:] + p.stderr[-3000:])
+    return p
+
+
+def _cases_in_dag(out: str) -> set[str]:
+    return set(re.findall(r"wildcards: case=(\w+)", out))
+
+
+def test_one_target_needs_only_its_case(wf):
+    p = smk(wf, "-n", "results/summary/case3/runs.csv", check=True)
+    assert _cases_in_dag(p.stdout) == {"case3"}
+    jobs = re.findall(r"^rule (\w+):", p.stdout, flags=re.M)
+    assert sorted(jobs) == ["ground_truth", "summarize_case", "train"]
+    # the full study: every case, 8 training jobs of 30 runs with the default grouping
+    p = smk(wf, "-n", "all", check=True)
+    assert _cases_in_dag(p.stdout) == {"case1", "case2", "case3", "case4", "case5", "v1",
+                                        "v2", "v3"}
+    assert re.search(r"^train\s+8$", p.stdout, flags=re.M)
+    # grouping by variant: 6 jobs per case, same run directories
+    p = smk(wf, "-n", "results/summary/case3/runs.csv", "--config", "grouping=variant",
+            check=True)
+    assert re.search(r"^train\s+6$", p.stdout, flags=re.M)
+
+
+@pytest.mark.parametrize("override, field", [
+    (["episodes=0"], "episodes"),
+    (["grouping=seed"], "grouping"),
+    (["explorations=[vanilla, greedy]"], "explorations/1"),
+    (["cases=[case1, case9]"], "cases"),
+    (["hyper={lr: fast}"], "hyper"),
+    (["table2_cases=[case1]", "cases=[case2]"], "table2_cases"),
+    (["episodes_typo=3"], "(top level)"),
+])
+def test_bad_config_stops_before_any_job(wf, override, field):
+    p = smk(wf, "-n", "all", "--config", *override)
+    assert p.returncode != 0
+    out = p.stdout + p.stderr
+    line = next(ln for ln in out.splitlines() if "config error" in ln)
+    assert f": {field}: " in line, line
+    assert "Traceback" not in out and "Job stats" not in out
+    assert not (wf / "results").exists()
+
+
+def _tiny(results):
+    return ["--config", f"results={results}", "cases=[case1]", "table2_cases=[case1]",
+            "explorations=[restricted]", "syncs=[vanilla]", "seeds=[3007]", "episodes=150",
+            "checkpoint_every=20"]
+
+
+@pytest.mark.workflow
+def test_killed_workflow_resumes_to_identical_numbers(wf):
+    run = "runs/case1/restricted-vanilla/seed3007"
+    smk(wf, "results/a/" + run + "/run.json", *_tiny("results/a"), check=True)
+    env = {**os.environ, "PATH": BIN + os.pathsep + os.environ.get("PATH", "")}
+    target = "results/b/" + run + "/run.json"
+    proc = subprocess.Popen([os.path.join(BIN, "snakemake"), "--cores", "2", target,
+                             *_tiny("results/b")], cwd=wf, env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    ck = wf / "results/b" / run / "checkpoint.pt"
+    t0 = time.time()
+    while not ck.exists() and time.time() - t0 < 300 and proc.poll() is None:
+        time.sleep(0.2)
+    assert ck.exists() and proc.poll() is None, "no checkpoint before the end"
+    time.sleep(1.0)
+    os.killpg(proc.pid, signal.SIGINT)
+    proc.wait(timeout=60)
+    assert not (wf / target).exists()
+    assert ck.exists()  # the checkpoint survives the kill
+    smk(wf, target, *_tiny("results/b"), check=True)
+    a = (wf / "results/a" / run / "episodes.csv").read_text()
+    b = (wf / "results/b" / run / "episodes.csv").read_text()
+    assert a == b
+    log = (wf / "results/b/logs/train/case1.log")
+    assert log.exists()
+
+
+@pytest.mark.workflow
+def test_check_fails_on_a_perturbed_configuration(wf):
+    """The quick check's tolerances catch a changed exploration rule (Algorithm 1's printed
+    peek test instead of the release's). The passing side, the reference configuration, is
+    `.ci/run`'s own `snakemake --profile profiles/quick check`; this trains the case1 half of
+    the quick grid (grouping by variant, which changes no number) under the other rule."""
+    ref = pd.read_csv(wf / "config/reference/quick.csv", comment="#")
+    case1 = wf / "config/reference/case1.csv"
+    ref[ref["case"] == "case1"].to_csv(case1, index=False)
+    args = ["--profile", "profiles/quick", "check", "--config", "results=results/perturbed",
+            "cases=[case1]", "table2_cases=[case1]", "grouping=variant",
+            "reference=config/reference/case1.csv", "hyper={peek_test: paper}"]
+    p = smk(wf, *args)
+    assert p.returncode != 0
+    out = p.stdout + p.stderr
+    m = re.search(r"(\d+) of (\d+) numbers within tolerance; (\d+) drifted", out)
+    assert m, out[-3000:]
+    assert int(m.group(3)) >= 3
+    drifted = [ln for ln in out.splitlines() if ln.rstrip().endswith("NO")]
+    assert any("restricted" in ln and "frac_converted" in ln for ln in drifted)
