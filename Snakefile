@@ -4,9 +4,10 @@
 #   snakemake --cores 2 --profile profiles/quick check    the CI tolerance check (small grid)
 #   snakemake --cores 2 paper_check                Table II against the paper's, after `all`
 #   snakemake --cores 2 results/table2.md          one target and only what it needs
+#   snakemake --cores 2 paper_figures/fig3_two_sources.png   one figure, only its cases
 #   snakemake --report results/report.html         the report, after `all`
 #
-# Stages, one file each under rules/: ground_truth, train, aggregate, tables, check.
+# Stages, one file each under rules/: ground_truth, train, aggregate, tables, figures, check.
 # Every option lives in config/config.yaml, validated by config/schema.yaml before any job.
 
 from snakemake.utils import min_version
@@ -23,6 +24,7 @@ include: "rules/train.smk"
 include: "rules/aggregate.smk"
 include: "rules/tables.smk"
 include: "rules/check.smk"
+include: "rules/figures.smk"
 
 
 report: "report/workflow.rst"
@@ -31,4 +33,5 @@ report: "report/workflow.rst"
 rule all:
     input:
         ALL_TARGETS,
+        expand(f"{FIGURES_DIR}/{{name}}.png", name=FIGURES),
     default_target: True

@@ -43,6 +43,10 @@ bootstrap:
   confidence: 0.95
   seed: 0
 
+# Figures: where they go, and the variant that single-variant figures show.
+figures_dir: paper_figures
+figure_variant: restricted-vanilla
+
 # The tolerance check against committed reference values (see profiles/quick).
 reference: config/reference/quick.csv
 # paper_check: our Table II against the paper's, |ours - paper| <= this (reward per step).

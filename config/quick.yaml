@@ -13,3 +13,4 @@ dnc:
   last_episodes: 50
   min_win_rate: 0.5
 reference: config/reference/quick.csv
+figures_dir: results/quick/figures

@@ -4,7 +4,7 @@ type: object
 additionalProperties: false
 required: [cases_file, results, cases, explorations, syncs, seeds, episodes, grouping, device,
            threads, checkpoint_every, window, table2_cases, dnc, bootstrap, reference,
-           paper_tolerance]
+           paper_tolerance, figures_dir, figure_variant]
 properties:
   cases_file: {type: string, minLength: 1, description: the scenario catalogue}
   results: {type: string, minLength: 1, description: root of the workflow's outputs}
@@ -59,4 +59,8 @@ properties:
       confidence: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
       seed: {type: integer, minimum: 0}
   reference: {type: string}
+  figures_dir: {type: string, minLength: 1}
+  figure_variant:
+    enum: [vanilla-vanilla, vanilla-improvised, restricted-vanilla, restricted-improvised,
+           partial-vanilla, partial-improvised]
   paper_tolerance: {type: number, exclusiveMinimum: 0}

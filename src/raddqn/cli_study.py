@@ -167,6 +167,20 @@ def cmd_paper_check(args) -> int:
     return 1 if (bad and args.strict) else 0
 
 
+def cmd_figure(args) -> int:
+    from .figures import FIGURES, Results, draw
+
+    if args.name not in FIGURES:
+        raise _usage(f"figure: unknown figure {args.name!r} (one of {', '.join(FIGURES)})")
+    if args.variant.count("-") != 1:
+        raise _usage(f"--variant {args.variant}: expected EXPLORATION-SYNC")
+    try:
+        draw(args.name, Results(args.results, args.cases, args.window, args.variant), args.out)
+    except FileNotFoundError as e:
+        raise _usage(f"figure {args.name}: missing input {e.filename}") from None
+    return 0
+
+
 def add_study_commands(sub) -> None:
     from .cli import _add_cases_flag, _positive_int
 
@@ -235,6 +249,17 @@ def add_study_commands(sub) -> None:
                    help="write reference values from the summary instead of checking")
     p.add_argument("--out", metavar="FILE", help="also write the table here when all pass")
     p.set_defaults(func=cmd_check)
+
+    p = sub.add_parser("figure", help="draw one paper figure from the workflow's outputs")
+    p.add_argument("name", help="figure name, e.g. fig3_two_sources (see raddqn.figures)")
+    p.add_argument("--results", default="results", help="the workflow's output root")
+    p.add_argument("--out", required=True, metavar="PNG")
+    p.add_argument("--window", type=_positive_int, default=100,
+                   help="moving-average window in episodes (default 100)")
+    p.add_argument("--variant", default="restricted-vanilla",
+                   help="the variant single-variant figures show (default restricted-vanilla)")
+    _add_cases_flag(p)
+    p.set_defaults(func=cmd_figure)
 
     p = sub.add_parser("paper-check", help="our Table II against the paper's, cell by cell")
     p.add_argument("--table", required=True, metavar="CSV", help="our table2.csv")

@@ -22,6 +22,7 @@ from .tables import CASE_LABELS, VARIANT_LABELS, VARIANTS
 __all__ = ["paper_comparison", "paper_check", "claims"]
 
 RADDQN = ("restricted", "partial")
+EFFECT = 0.01  #: smallest Table II difference (reward per step) counted as an effect
 NT = "not testable"
 
 
@@ -187,12 +188,15 @@ def claims(runs: pd.DataFrame, t: pd.DataFrame, gts: dict) -> list[tuple[str, st
         d = np.mean([_cell(t, case, (e, "improvised"))["mean"] - _cell(t, case, (e, "vanilla"))["mean"]
                      for e in ("vanilla", "restricted", "partial")])
         k += 1
-        ok += (np.sign(d) == sign)
+        ok += bool(abs(d) >= EFFECT and np.sign(d) == sign)
         ev.append(f"{CASE_LABELS[case]} {d:+.3f}")
-    out.append(("Improvised sync helps in Cases II and III and hurts in Case V",
-                _verdict(int(ok), k) if k else NT,
-                "Table II, improvised minus vanilla sync, mean over the three explorations: "
-                + ", ".join(ev)))
+    verdict = _verdict(int(ok), len(want)) if k else NT
+    if k and k < len(want) and verdict == "holds":
+        verdict = "partly"
+    out.append(("Improvised sync helps in Cases II and III and hurts in Case V", verdict,
+                "Table II, improvised minus vanilla sync, mean over the three explorations "
+                f"(an effect needs a difference of at least {EFFECT} either way): " + ", ".join(ev)
+                + ("" if k == len(want) else f"; {len(want) - k} of the 3 cases not trained")))
     return out
 
 

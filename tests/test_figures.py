@@ -1,0 +1,87 @@
+"""Figures drawn for real from a tiny trained results tree (case1 and case2, 6 variants)."""
+
+import contextlib
+import io
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from raddqn.cli import main
+from raddqn.figures import FIGURES, _turns
+from raddqn.tables import VARIANTS
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def tree(tmp_path_factory):
+    root = tmp_path_factory.mktemp("results")
+    names = [f"{c}/{e}-{s}/seed{seed}" for c in ("case1", "case2") for e, s in VARIANTS
+             for seed in (3007, 2111)]
+    assert main(["train-batch", "--run", *names, "--episodes", "25", "--out",
+                 str(root / "runs"), "--quiet"]) == 0
+    (root / "ground_truth").mkdir()
+    for c in ("case1", "case2"):
+        buf = io.StringIO()
+        with contextlib.redirect_stdout(buf):
+            assert main(["ground-truth", c, "--json"]) == 0
+        (root / "ground_truth" / f"{c}.json").write_text(buf.getvalue())
+        dirs = [str(root / "runs" / n) for n in names if n.startswith(c + "/")]
+        assert main(["summarize", "--run-dir", *dirs, "--ground-truth",
+                     str(root / "ground_truth" / f"{c}.json"), "--window", "5",
+                     "--out", str(root / "summary" / c)]) == 0
+    return root
+
+
+TWO_CASE = [n for n, (cs, _) in FIGURES.items() if set(cs) <= {"case1", "case2"}]
+
+
+@pytest.mark.parametrize("name", TWO_CASE)
+def test_figure_draws_a_png(tree, name):
+    out = tree / "figs" / f"{name}.png"
+    assert main(["figure", name, "--results", str(tree), "--out", str(out),
+                 "--window", "5"]) == 0
+    data = out.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    w, h = int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
+    assert w >= 600 and h >= 300
+
+
+def test_missing_inputs_and_unknown_figure_are_one_line(tree, capsys):
+    assert main(["figure", "fig4_three_sources", "--results", str(tree), "--out",
+                 str(tree / "x.png")]) == 2
+    assert main(["figure", "fig99", "--results", str(tree), "--out", str(tree / "y.png")]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 2 and "missing input" in err[0] and "unknown figure" in err[1]
+    assert not (tree / "x.png").exists()
+
+
+def test_turns_are_heading_changes():
+    path = [(0, 9), (1, 8), (2, 7), (3, 7), (4, 7), (5, 6)]
+    assert _turns(path) == [2, 4]
+
+
+def test_workflow_figure_table_matches_the_package():
+    text = (REPO / "rules/figures.smk").read_text()
+    block = text[text.index("FIGURE_CASES = {"):text.index("}\n# the figures")]
+    ns: dict = {}
+    exec(compile(block + "}", "figures.smk", "exec"), {}, ns)  # our own file, not user input
+    assert ns["FIGURE_CASES"] == {n: cs for n, (cs, _) in FIGURES.items()}
+
+
+def test_one_figure_target_needs_only_its_cases(tmp_path):
+    snakemake = str(Path(sys.executable).parent / "snakemake")
+    where = ["--config", f"results={tmp_path}/r", f"figures_dir={tmp_path}/f"]
+    for name, cases in (("fig3_two_sources", {"case1", "case2"}),
+                        ("figS8_frechet_case3", {"case3"}), ("fig2_reward_function", set())):
+        p = subprocess.run([snakemake, "-n", "--cores", "2", f"{tmp_path}/f/{name}.png", *where],
+                           cwd=REPO, capture_output=True, text=True, timeout=300)
+        assert p.returncode == 0, p.stderr[-2000:]
+        assert set(re.findall(r"wildcards: case=(\w+)", p.stdout)) == cases
+        assert re.search(r"^figure\s+1$", p.stdout, flags=re.M), p.stdout[-1500:]
+    p = subprocess.run([snakemake, "-n", "--cores", "2", "all", *where], cwd=REPO,
+                       capture_output=True, text=True, timeout=300)
+    assert set(re.findall(r"wildcards: name=(\w+)", p.stdout)) == set(FIGURES)
