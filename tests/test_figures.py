@@ -1,4 +1,4 @@
-"""Figures drawn for real from a tiny trained results tree (case1 and case2, 6 variants)."""
+"""Figures drawn for real from a tiny trained results tree (all 8 cases, 6 variants, 2 seeds)."""
 
 import contextlib
 import io
@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from raddqn.cli import main
-from raddqn.figures import FIGURES, _turns
+from raddqn.figures import ALL, FIGURES, _turns
 from raddqn.tables import VARIANTS
 
 REPO = Path(__file__).resolve().parents[1]
@@ -19,12 +19,15 @@ REPO = Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="module")
 def tree(tmp_path_factory):
     root = tmp_path_factory.mktemp("results")
-    names = [f"{c}/{e}-{s}/seed{seed}" for c in ("case1", "case2") for e, s in VARIANTS
-             for seed in (3007, 2111)]
-    assert main(["train-batch", "--run", *names, "--episodes", "25", "--out",
-                 str(root / "runs"), "--quiet"]) == 0
+    names = []
+    for group in (("case1", "case2"), ("case3", "case4", "case5", "v1", "v2", "v3")):
+        batch = [f"{c}/{e}-{s}/seed{seed}" for c in group for e, s in VARIANTS
+                 for seed in (3007, 2111)]
+        assert main(["train-batch", "--run", *batch, "--episodes", "20", "--out",
+                     str(root / "runs"), "--quiet"]) == 0
+        names += batch
     (root / "ground_truth").mkdir()
-    for c in ("case1", "case2"):
+    for c in ALL:
         buf = io.StringIO()
         with contextlib.redirect_stdout(buf):
             assert main(["ground-truth", c, "--json"]) == 0
@@ -36,10 +39,7 @@ def tree(tmp_path_factory):
     return root
 
 
-TWO_CASE = [n for n, (cs, _) in FIGURES.items() if set(cs) <= {"case1", "case2"}]
-
-
-@pytest.mark.parametrize("name", TWO_CASE)
+@pytest.mark.parametrize("name", list(FIGURES))
 def test_figure_draws_a_png(tree, name):
     out = tree / "figs" / f"{name}.png"
     assert main(["figure", name, "--results", str(tree), "--out", str(out),
@@ -51,7 +51,7 @@ def test_figure_draws_a_png(tree, name):
 
 
 def test_missing_inputs_and_unknown_figure_are_one_line(tree, capsys):
-    assert main(["figure", "fig4_three_sources", "--results", str(tree), "--out",
+    assert main(["figure", "fig4_three_sources", "--results", str(tree / "nowhere"), "--out",
                  str(tree / "x.png")]) == 2
     assert main(["figure", "fig99", "--results", str(tree), "--out", str(tree / "y.png")]) == 2
     err = capsys.readouterr().err.splitlines()
