@@ -119,9 +119,9 @@ def cmd_compare(args) -> int:
     from .tables import read_paper_table
 
     runs, t = _csv(args.runs), _csv(args.table)
-    paper = read_paper_table(args.paper) if Path(args.paper).exists() else None
-    if paper is None:
+    if not Path(args.paper).exists():
         raise _usage(f"{args.paper}: no such file")
+    paper = read_paper_table(args.paper)
     gts = _ground_truths(args.ground_truth, args.cases)
     text = paper_comparison(runs, t, paper, gts, args.confidence)
     atomic_write(Path(args.out), lambda p: Path(p).write_text(text))
