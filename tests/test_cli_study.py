@@ -75,6 +75,7 @@ def test_summarize_table2_compare_check(tiny, capsys):
     (["train-batch", "--run", "case1/restricted-vanilla/seedX"], "seed"),
     (["train-batch", "--run", "case9/restricted-vanilla/seed1"], "case9"),
     (["paper-check", "--table", "/nonexistent.csv"], "no such file"),
+    (["progress", "--runs", "/nonexistent"], "no such directory"),
 ])
 def test_bad_input_is_one_line(argv, needle, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
@@ -82,3 +83,35 @@ def test_bad_input_is_one_line(argv, needle, capsys, tmp_path, monkeypatch):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("raddqn: ") and needle in err
     assert not any(tmp_path.iterdir())
+
+
+def test_progress_reports_complete_running_and_checkpointed_runs(tiny, tmp_path, capsys):
+    import raddqn.results as rio
+    from raddqn.train import Hyper, RunSpec, train_runs
+
+    class Kill(Exception):
+        pass
+
+    d = tmp_path / "runs/case2/partial-improvised/seed11"
+
+    def kill_after_checkpoint(tr):
+        if (d / rio.CHECKPOINT).exists():
+            raise Kill
+
+    with pytest.raises(Kill):
+        train_runs([RunSpec("case2", "partial", "improvised", 11)], Hyper(episodes=60),
+                   out_dirs=[d], checkpoint_every=20, progress=kill_after_checkpoint)
+    reached = int(rio.load_checkpoint(d)["ep"])
+    assert 20 <= reached < 60
+    (tmp_path / "runs/case2/partial-improvised/seed12").mkdir()  # a job that has just begun
+
+    assert main(["progress", "--runs", str(tmp_path / "runs")]) == 0
+    out = capsys.readouterr().out.splitlines()
+    row = next(line.split() for line in out if line.startswith("case2/partial-improvised"))
+    assert row[1:4] == ["0/2", "1", f"0-{reached}"]
+    assert out[-1] == "0 of 2 run directories complete"
+
+    assert main(["progress", "--runs", str(tiny / "runs")]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert any(line.split()[:4] == ["case1/restricted-vanilla", "1/1", "0", "-"] for line in out)
+    assert out[-1] == "2 of 2 run directories complete"

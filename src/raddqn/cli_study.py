@@ -1,5 +1,6 @@
 """The study commands of ``raddqn`` (the workflow's aggregation, tables and checks stages):
-``summarize``, ``concat``, ``table2``, ``compare``, ``check`` and ``paper-check``.
+``summarize``, ``concat``, ``table2``, ``compare``, ``check`` and ``paper-check``, and
+``progress`` (where a long training study stands).
 
 Like the rest of the command line, bad input is one line on stderr and exit code 2; ``check``
 and ``paper-check --strict`` exit with 1 when numbers drift.
@@ -181,6 +182,44 @@ def cmd_figure(args) -> int:
     return 0
 
 
+def progress_table(rows, now: float) -> str:
+    """Text table of :func:`raddqn.results.run_progress` rows, one line per case x variant."""
+    from collections import defaultdict
+
+    groups = defaultdict(list)
+    for r in rows:
+        groups[r["run"].rsplit("/", 1)[0]].append(r)
+    lines = [f"{'case/variant':<28} {'complete':>8} {'running':>7} {'episodes reached':>17} "
+             f"{'updated':>9}  errors"]
+    for key in sorted(groups):
+        g = groups[key]
+        n = {s: sum(r["state"] == s for r in g) for s in ("complete", "error", "running")}
+        live = [r for r in g if r["state"] != "complete"]
+        reach = (f"{min(r['episodes'] for r in live)}-{max(r['episodes'] for r in live)}"
+                 if live else "-")
+        age = now - max(r["updated"] for r in g)
+        ago = f"{age / 60:.0f} min ago" if age < 6000 else f"{age / 3600:.0f} h ago"
+        lines.append(f"{key:<28} {n['complete']:>4}/{len(g):<3} {n['running']:>7} {reach:>17} "
+                     f"{ago:>9}  {n['error'] or ''}")
+    done = sum(r["state"] == "complete" for r in rows)
+    lines.append(f"{done} of {len(rows)} run directories complete")
+    return "\n".join(lines) + "\n"
+
+
+def cmd_progress(args) -> int:
+    import time
+
+    from .results import run_progress
+
+    if not Path(args.runs).is_dir():
+        raise _usage(f"--runs {args.runs}: no such directory")
+    rows = run_progress(args.runs)
+    if not rows:
+        raise _usage(f"--runs {args.runs}: no run directories (CASE/EXPLORATION-SYNC/seedN)")
+    print(progress_table(rows, time.time()), end="")
+    return 0
+
+
 def add_study_commands(sub) -> None:
     from .cli import _add_cases_flag, _positive_int
 
@@ -260,6 +299,12 @@ def add_study_commands(sub) -> None:
                    help="the variant single-variant figures show (default restricted-vanilla)")
     _add_cases_flag(p)
     p.set_defaults(func=cmd_figure)
+
+    p = sub.add_parser("progress", help="where a training study stands: runs complete, "
+                       "running (episodes reached at the last checkpoint), errors")
+    p.add_argument("--runs", default="results/runs", metavar="DIR",
+                   help="the run directories' root (default results/runs)")
+    p.set_defaults(func=cmd_progress)
 
     p = sub.add_parser("paper-check", help="our Table II against the paper's, cell by cell")
     p.add_argument("--table", required=True, metavar="CSV", help="our table2.csv")

@@ -183,3 +183,28 @@ def load_checkpoint(directory) -> dict | None:
     if not p.exists():
         return None
     return torch.load(p, weights_only=True)
+
+
+def run_progress(root) -> list[dict]:
+    """Where every run under ``root`` (``results/runs``) stands: one dict per run directory
+    with ``run``, ``state`` (complete, error, running: a checkpoint exists, or started),
+    ``episodes`` done (from run.json or the last checkpoint) and ``updated`` (mtime, s)."""
+    rows = []
+    for d in sorted(Path(root).glob("*/*-*/seed*")):
+        if not d.is_dir():
+            continue
+        run = "/".join(d.parts[-3:])
+        info_p, ck = d / "run.json", d / CHECKPOINT
+        if info_p.exists():
+            info = json.loads(info_p.read_text())
+            state = "complete" if info.get("status") == "complete" else "error"
+            rows.append({"run": run, "state": state, "episodes": int(info.get("episodes", 0)),
+                         "updated": info_p.stat().st_mtime})
+        elif ck.exists():
+            st = torch.load(ck, weights_only=True, mmap=True)
+            rows.append({"run": run, "state": "running", "episodes": int(st["ep"]),
+                         "updated": ck.stat().st_mtime})
+        else:
+            rows.append({"run": run, "state": "started", "episodes": 0,
+                         "updated": d.stat().st_mtime})
+    return rows
