@@ -103,6 +103,7 @@ def test_progress_reports_complete_running_and_checkpointed_runs(tiny, tmp_path,
                    out_dirs=[d], checkpoint_every=20, progress=kill_after_checkpoint)
     reached = int(rio.load_checkpoint(d)["ep"])
     assert 20 <= reached < 60
+    assert not (d / rio.PROGRESS).exists()  # none noted yet: read from the checkpoint
     (tmp_path / "runs/case2/partial-improvised/seed12").mkdir()  # a job that has just begun
 
     assert main(["progress", "--runs", str(tmp_path / "runs")]) == 0
@@ -115,3 +116,23 @@ def test_progress_reports_complete_running_and_checkpointed_runs(tiny, tmp_path,
     out = capsys.readouterr().out.splitlines()
     assert any(line.split()[:4] == ["case1/restricted-vanilla", "1/1", "0", "-"] for line in out)
     assert out[-1] == "2 of 2 run directories complete"
+
+
+def test_progress_notes_follow_training_and_vanish_when_complete(tmp_path, capsys):
+    import raddqn.results as rio
+    from raddqn.train import Hyper, RunSpec, train_runs
+
+    d = tmp_path / "runs/case1/vanilla-vanilla/seed5"
+    seen = []
+
+    def look(tr):
+        if (d / rio.PROGRESS).exists():
+            seen.append((int(json.loads((d / rio.PROGRESS).read_text())["episodes"]),
+                         int(tr.ep[0])))
+
+    train_runs([RunSpec("case1", "vanilla", "vanilla", 5)], Hyper(episodes=40), out_dirs=[d],
+               progress=look, note_every=0.0)
+    # noted every tick, so at each look the note is the episode count before that tick
+    assert seen and all(0 <= now - noted <= 1 for noted, now in seen)
+    assert seen[-1][0] > seen[0][0]
+    assert not (d / rio.PROGRESS).exists() and (d / "run.json").exists()

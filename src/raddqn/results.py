@@ -14,7 +14,8 @@
 - ``greedy.json``: the final policy's greedy path from S and its returns.
 - ``run.json``: configuration, seed, versions, device, wall time, moves and ``status``
   ("complete" or "error" with ``error``); written last.
-- ``checkpoint.pt`` while training (removed when the run completes).
+- ``checkpoint.pt`` and ``progress.json`` (episodes done, rewritten about every 30 s) while
+  training; both are removed when the run completes.
 
 Every file is written to a temporary name and renamed into place.
 """
@@ -30,13 +31,15 @@ import numpy as np
 import torch
 
 __all__ = ["EPISODE_COLUMNS", "run_dir", "atomic_write", "write_run", "load_episodes",
-           "episode_paths", "save_checkpoint", "load_checkpoint", "CHECKPOINT"]
+           "episode_paths", "save_checkpoint", "load_checkpoint", "CHECKPOINT", "PROGRESS",
+           "write_progress", "run_progress"]
 
 EPISODE_COLUMNS = (
     "episode", "steps", "win", "return", "discounted_return", "return_per_step", "epsilon",
     "n_random", "n_model", "n_converted", "sync_fast", "sync_slow", "sync_regular", "mean_loss",
 )
 CHECKPOINT = "checkpoint.pt"
+PROGRESS = "progress.json"
 
 
 def run_dir(root, case: str, exploration: str, sync: str, seed: int) -> Path:
@@ -163,9 +166,14 @@ def write_run(result, hyper, directory, meta: dict) -> None:
         **meta,
     }
     _write_text(d / "run.json", json.dumps(info, indent=1) + "\n")
-    ck = d / CHECKPOINT
-    if ck.exists() and result.status == "complete":
-        ck.unlink()
+    if result.status == "complete":
+        for name in (CHECKPOINT, PROGRESS):
+            (d / name).unlink(missing_ok=True)
+
+
+def write_progress(directory, episodes: int) -> None:
+    """Note how many episodes a run in training has done (read by :func:`run_progress`)."""
+    _write_text(Path(directory) / PROGRESS, json.dumps({"episodes": episodes}) + "\n")
 
 
 def _version() -> str:
@@ -187,19 +195,24 @@ def load_checkpoint(directory) -> dict | None:
 
 def run_progress(root) -> list[dict]:
     """Where every run under ``root`` (``results/runs``) stands: one dict per run directory
-    with ``run``, ``state`` (complete, error, running: a checkpoint exists, or started),
-    ``episodes`` done (from run.json or the last checkpoint) and ``updated`` (mtime, s)."""
+    with ``run``, ``state`` (complete, error, running: it has noted progress or saved a
+    checkpoint, or started), ``episodes`` done (from run.json, else the newer of progress.json
+    and the checkpoint) and ``updated`` (mtime, s)."""
     rows = []
     for d in sorted(Path(root).glob("*/*-*/seed*")):
         if not d.is_dir():
             continue
         run = "/".join(d.parts[-3:])
-        info_p, ck = d / "run.json", d / CHECKPOINT
+        info_p, ck, note = d / "run.json", d / CHECKPOINT, d / PROGRESS
         if info_p.exists():
             info = json.loads(info_p.read_text())
             state = "complete" if info.get("status") == "complete" else "error"
             rows.append({"run": run, "state": state, "episodes": int(info.get("episodes", 0)),
                          "updated": info_p.stat().st_mtime})
+        elif note.exists() and (not ck.exists() or note.stat().st_mtime >= ck.stat().st_mtime):
+            rows.append({"run": run, "state": "running",
+                         "episodes": int(json.loads(note.read_text())["episodes"]),
+                         "updated": note.stat().st_mtime})
         elif ck.exists():
             st = torch.load(ck, weights_only=True, mmap=True)
             rows.append({"run": run, "state": "running", "episodes": int(st["ep"]),

@@ -744,6 +744,7 @@ def train_runs(
     checkpoint_every: int = 500,
     progress: Callable[[Trainer], None] | None = None,
     meta: dict | None = None,
+    note_every: float = 30.0,
 ) -> list[RunResult]:
     """Train ``specs`` as one batch and return one :class:`RunResult` per spec, in order.
 
@@ -751,7 +752,8 @@ def train_runs(
     it finishes (see :mod:`raddqn.results`), and every run is checkpointed at the first chunk
     boundary after each ``checkpoint_every`` episodes of the slowest run in the batch; a run
     whose directory holds a matching checkpoint resumes from it. Runs resumed from different
-    ticks train in separate batches, which changes no run's numbers.
+    ticks train in separate batches, which changes no run's numbers. Every ``note_every``
+    seconds each unfinished run's episode count goes to its ``progress.json``.
     """
     import time
 
@@ -780,7 +782,13 @@ def train_runs(
             tr.load_lane_states([states[i] for i in members])
         next_ck = checkpoint_every * (int(tr.ep[tr.real].min()) // checkpoint_every + 1)
         written: set[int] = set()
+        noted = time.perf_counter()
         while not tr.finished:
+            if out_dirs is not None and time.perf_counter() - noted >= note_every:
+                noted = time.perf_counter()
+                for lane, run in enumerate(tr.lane_run):
+                    if run >= 0 and run not in tr.results:
+                        rio.write_progress(out_dirs[members[run]], int(tr.ep[lane]))
             if (out_dirs is not None and tr.at_chunk_boundary() and tr.R
                     and int(tr.ep[tr.real].min()) >= next_ck):
                 for lane, run in enumerate(tr.lane_run):
