@@ -76,6 +76,7 @@ def test_summarize_table2_compare_check(tiny, capsys):
     (["train-batch", "--run", "case9/restricted-vanilla/seed1"], "case9"),
     (["paper-check", "--table", "/nonexistent.csv"], "no such file"),
     (["progress", "--runs", "/nonexistent"], "no such directory"),
+    (["regreedy", "/nonexistent/run"], "not a finished run directory"),
 ])
 def test_bad_input_is_one_line(argv, needle, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
@@ -136,3 +137,13 @@ def test_progress_notes_follow_training_and_vanish_when_complete(tmp_path, capsy
     assert seen and all(0 <= now - noted <= 1 for noted, now in seen)
     assert seen[-1][0] > seen[0][0]
     assert not (d / rio.PROGRESS).exists() and (d / "run.json").exists()
+
+
+def test_regreedy_rewrites_greedy_json_from_the_model(tiny, capsys):
+    d = tiny / "runs/case1/vanilla-vanilla/seed3007"
+    before = json.loads((d / "greedy.json").read_text())
+    (d / "greedy.json").write_text('{"path": []}')
+    assert main(["regreedy", str(d), "--quiet"]) == 0
+    assert json.loads((d / "greedy.json").read_text()) == before
+    assert capsys.readouterr().out == (f"1 greedy.json rewritten; {int(before['won'])} greedy "
+                                       "paths reach the exit\n")

@@ -1,6 +1,7 @@
 """The study commands of ``raddqn`` (the workflow's aggregation, tables and checks stages):
 ``summarize``, ``concat``, ``table2``, ``compare``, ``check`` and ``paper-check``, and
-``progress`` (where a long training study stands).
+``progress`` (where a long training study stands) and ``regreedy`` (greedy.json again from
+a finished run's saved network).
 
 Like the rest of the command line, bad input is one line on stderr and exit code 2; ``check``
 and ``paper-check --strict`` exit with 1 when numbers drift.
@@ -220,6 +221,27 @@ def cmd_progress(args) -> int:
     return 0
 
 
+def cmd_regreedy(args) -> int:
+    from .results import regreedy
+
+    dirs = [Path(d) for d in args.run_dir]
+    for d in dirs:
+        if not (d / "run.json").exists() or not (d / "model.pt").exists():
+            raise _usage(f"{d}: not a finished run directory (needs run.json and model.pt)")
+    reached = 0
+    for d in dirs:
+        try:
+            g = regreedy(d)
+        except ValueError as e:
+            raise _usage(str(e)) from None
+        reached += g["won"]
+        if not args.quiet:
+            print(f"{d}: {'reaches E' if g['won'] else 'misses E'} in {g['steps']} moves, "
+                  f"noisy walks reach E {g['noisy_win_rate']:.0%}")
+    print(f"{len(dirs)} greedy.json rewritten; {reached} greedy paths reach the exit")
+    return 0
+
+
 def add_study_commands(sub) -> None:
     from .cli import _add_cases_flag, _positive_int
 
@@ -305,6 +327,12 @@ def add_study_commands(sub) -> None:
     p.add_argument("--runs", default="results/runs", metavar="DIR",
                    help="the run directories' root (default results/runs)")
     p.set_defaults(func=cmd_progress)
+
+    p = sub.add_parser("regreedy", help="rewrite finished runs' greedy.json from their saved "
+                       "network (model.pt), with the current greedy-walk rule")
+    p.add_argument("run_dir", nargs="+", metavar="RUN_DIR")
+    p.add_argument("--quiet", action="store_true", help="only the closing line")
+    p.set_defaults(func=cmd_regreedy)
 
     p = sub.add_parser("paper-check", help="our Table II against the paper's, cell by cell")
     p.add_argument("--table", required=True, metavar="CSV", help="our table2.csv")

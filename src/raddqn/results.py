@@ -11,7 +11,8 @@
   (3 x N x N: moves of each type by the cell they were taken from).
 - ``model.pt``: the final online network as an ``nn.Sequential`` state dict
   (``torch.load(path, weights_only=True)``).
-- ``greedy.json``: the final policy's greedy path from S and its returns.
+- ``greedy.json``: the final policy's greedy path from S and its returns
+  (:func:`raddqn.train.greedy_summary`).
 - ``run.json``: configuration, seed, versions, device, wall time, moves and ``status``
   ("complete" or "error" with ``error``); written last.
 - ``checkpoint.pt`` and ``progress.json`` (episodes done, rewritten about every 30 s) while
@@ -32,7 +33,7 @@ import torch
 
 __all__ = ["EPISODE_COLUMNS", "run_dir", "atomic_write", "write_run", "load_episodes",
            "episode_paths", "save_checkpoint", "load_checkpoint", "CHECKPOINT", "PROGRESS",
-           "write_progress", "run_progress"]
+           "write_progress", "run_progress", "write_greedy", "regreedy"]
 
 EPISODE_COLUMNS = (
     "episode", "steps", "win", "return", "discounted_return", "return_per_step", "epsilon",
@@ -132,8 +133,7 @@ def _visits(case, cells, types, offsets, first_episode: int) -> tuple[np.ndarray
 
 def write_run(result, hyper, directory, meta: dict) -> None:
     """Write every file of one finished run (``run.json`` last)."""
-    from .reward import discounted_return
-    from .train import greedy_path
+    from .train import greedy_summary
 
     d = Path(directory)
     case = result.case
@@ -150,12 +150,7 @@ def write_run(result, hyper, directory, meta: dict) -> None:
         last_v, _ = _visits(case, cells, types, offsets, n_ep - max(1, n_ep // 10))
         _write_npz(d / "visits.npz", all=all_v, last10=last_v, action_types=by_type)
         atomic_write(d / "model.pt", lambda t: torch.save(result.params, t))
-        path, rewards, won = greedy_path(result.params, case, hyper)
-        greedy = {"path": [list(p) for p in path], "steps": len(rewards), "won": won,
-                  "rewards": rewards, "return": float(sum(rewards)),
-                  "discounted_return": discounted_return(rewards, hyper.gamma),
-                  "reward_per_step": float(sum(rewards)) / len(rewards)}
-        _write_text(d / "greedy.json", json.dumps(greedy, indent=1) + "\n")
+        write_greedy(d, greedy_summary(result.params, case, hyper, seed=result.spec.seed))
     info = {
         "run": result.spec.name, "case": case.to_dict(), "exploration": result.spec.exploration,
         "sync": result.spec.sync, "seed": result.spec.seed, "hyper": hyper.to_dict(),
@@ -169,6 +164,27 @@ def write_run(result, hyper, directory, meta: dict) -> None:
     if result.status == "complete":
         for name in (CHECKPOINT, PROGRESS):
             (d / name).unlink(missing_ok=True)
+
+
+def write_greedy(directory, greedy: dict) -> None:
+    _write_text(Path(directory) / "greedy.json", json.dumps(greedy, indent=1) + "\n")
+
+
+def regreedy(directory) -> dict:
+    """Recompute a finished run's ``greedy.json`` from its ``model.pt`` and ``run.json`` (the
+    trained weights, case and hyperparameters), with the current greedy-walk rule."""
+    from .cases import get_case
+    from .train import Hyper, greedy_summary
+
+    d = Path(directory)
+    info = json.loads((d / "run.json").read_text())
+    if info.get("status") != "complete":
+        raise ValueError(f"{d}: run is not complete")
+    params = torch.load(d / "model.pt", weights_only=True)
+    g = greedy_summary(params, get_case(info["case"]), Hyper.from_dict(info["hyper"]),
+                       seed=int(info["seed"]))
+    write_greedy(d, g)
+    return g
 
 
 def write_progress(directory, episodes: int) -> None:

@@ -86,6 +86,7 @@ def summarize_run(directory, gt: dict, window: int, dnc_last: int, dnc_win: floa
         "greedy_reward_per_step": float(greedy["reward_per_step"]),
         "greedy_frechet": float(_frechet_to([greedy["path"]], refs)[0]),
         "greedy_path": json.dumps(greedy["path"], separators=(",", ":")),
+        "greedy_noisy_win_rate": float(greedy.get("noisy_win_rate", float("nan"))),
         "dnc": bool(win_last < dnc_win or not greedy["won"]),
         "gt_dijkstra_reward_per_step": float(gt["dijkstra"]["reward_per_step"]),
         "gt_dijkstra_discounted_return": float(gt["dijkstra"]["discounted_return"]),

@@ -46,6 +46,8 @@ __all__ = [
     "Trainer",
     "train_runs",
     "greedy_path",
+    "greedy_summary",
+    "GREEDY_OBSERVATIONS",
     "TrainingError",
 ]
 
@@ -705,16 +707,29 @@ class Trainer:
         return all(r in self.results for r in range(len(self.specs)))
 
 
-def greedy_path(params: dict[str, torch.Tensor], case: Case, hyper: Hyper | None = None):
-    """The final policy's greedy walk from S: argmax over valid moves, noise-free
-    observations, at most max_moves + 1 moves. Returns (cells [(x, y)], rewards, won)."""
+GREEDY_OBSERVATIONS = ("mean", "noisy", "clean")
+
+
+def greedy_path(params: dict[str, torch.Tensor], case: Case, hyper: Hyper | None = None,
+                observation: str = "mean", generator: torch.Generator | None = None):
+    """The final policy's greedy walk from S: argmax over valid moves, at most max_moves + 1
+    moves. Returns (cells [(x, y)], rewards, won).
+
+    The network only ever saw noisy observations after the first move of an episode (noise
+    U[0, 1/N) on every entry, the release's rule), so the walk feeds it, after its first move:
+    ``mean`` the planes plus the noise's expectation 1/(2N) (default, deterministic), ``noisy``
+    the planes plus a fresh noise draw from ``generator`` (the release's environment), or
+    ``clean`` the planes alone (off the training distribution: in Case III most trained
+    policies then miss the exit while they reach it on the other two)."""
+    if observation not in GREEDY_OBSERVATIONS:
+        raise ValueError(f"observation must be one of {GREEDY_OBSERVATIONS}, got {observation!r}")
     h = hyper or Hyper()
     env = GridBatch([case], h.reward_config(), h.max_moves)
     W = [params[k].double() for k in ("0.weight", "0.bias", "2.weight", "2.bias", "4.weight",
                                       "4.bias")]
     path, rewards = [case.start], []
+    x = env.observe()[0].double()  # the first observation of an episode is noise-free
     while True:
-        x = env.observe()[0].double()
         h1 = torch.nn.functional.leaky_relu(W[0] @ x + W[1], h.leaky_slope)
         h2 = torch.nn.functional.leaky_relu(W[2] @ h1 + W[3], h.leaky_slope)
         q = W[4] @ h2 + W[5]
@@ -725,6 +740,29 @@ def greedy_path(params: dict[str, torch.Tensor], case: Case, hyper: Hyper | None
         rewards.append(float(r[0]))
         if bool(won[0]) or int(fail[0]):
             return path, rewards, bool(won[0])
+        x = env.observe()[0].double()
+        if observation == "mean":
+            x += 0.5 / case.grid_size
+        elif observation == "noisy":
+            x += torch.rand(x.shape, generator=generator, dtype=torch.float32).double() / case.grid_size
+
+
+def greedy_summary(params: dict[str, torch.Tensor], case: Case, hyper: Hyper | None = None,
+                   seed: int = 0, noisy_walks: int = 20) -> dict:
+    """What ``greedy.json`` holds: the ``mean``-observation greedy path with its returns, and
+    the share of ``noisy_walks`` walks with the release's observation noise (a stream seeded
+    with ``seed``) that reach the exit."""
+    from .reward import discounted_return
+
+    h = hyper or Hyper()
+    path, rewards, won = greedy_path(params, case, h)
+    gen = torch.Generator().manual_seed(seed)
+    noisy = [greedy_path(params, case, h, "noisy", gen)[2] for _ in range(noisy_walks)]
+    return {"path": [list(p) for p in path], "steps": len(rewards), "won": won,
+            "rewards": rewards, "return": float(sum(rewards)),
+            "discounted_return": discounted_return(rewards, h.gamma),
+            "reward_per_step": float(sum(rewards)) / len(rewards), "observation": "mean",
+            "noisy_walks": noisy_walks, "noisy_win_rate": sum(noisy) / noisy_walks}
 
 
 def _identity(spec: RunSpec, case: Case, h: Hyper) -> str:
