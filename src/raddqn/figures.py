@@ -116,7 +116,8 @@ def _field(ax, fig, case, values, label, log=True, cmap="magma", vmin=None, vmax
     n = case.grid_size
     im = ax.imshow(m, origin="lower", extent=(-0.5, n - 0.5, -0.5, n - 0.5), cmap=cm,
                    norm=norm, **kw)
-    fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04, label=label)
+    if m.count():  # an empty field (vanilla exploration's converted moves) gets no scale
+        fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04, label=label)
     _grid_axes(ax, n)
     return im
 
