@@ -60,3 +60,29 @@ def test_paper_table_and_paper_check(tmp_path):
     t.loc[0, "mean"] = 0.5
     _, bad = paper_check(t, paper, 0.05)
     assert bad == 1
+
+
+def test_comparison_has_no_best_variant_when_all_dnc_and_uses_only_paths_reaching_e():
+    import json
+
+    from raddqn.compare import paper_comparison
+
+    runs = _runs(VALUES, dnc={v: 3 for v in VARIANTS})  # every cell DNC
+    diag = json.dumps([[i, 9 - i] for i in range(10)])
+    runs = runs.assign(greedy_won=runs["seed"] == 0, greedy_path=diag, greedy_frechet=0.0,
+                       convergence_episode=100.0, moving_sd_late=0.1)
+    # a walk that never reaches E may earn more than any exiting path: it must not count
+    runs.loc[~runs["greedy_won"], "greedy_discounted_return"] = 99.0
+    t = table2(runs, "mean_reward_per_step", ["case1"], 0.95, 200, 0)
+    paper = pd.DataFrame({"case": "case1", "exploration": [e for e, _ in VARIANTS],
+                          "sync": [s for _, s in VARIANTS], "value": "0.1", "paper": 0.1,
+                          "paper_dnc": False})
+    gt = {"case1": {"dijkstra": {"steps": 9, "exposure": 4.2, "discounted_return": 0.0,
+                                 "path": [[i, 9 - i] for i in range(10)], "paths": []},
+                    "optimum": {"steps": 9, "discounted_return": 2.0, "certified": True},
+                    "grid_size": 10}}
+    text = paper_comparison(runs, t, paper, gt, 0.95)
+    assert "ours none (all DNC) (differ)" in text
+    row = next(ln for ln in text.splitlines() if ln.startswith("| Case I | 9 |"))
+    # best variant over the seed-0 paths only: restricted-improvised, 2 x 0.5 = 1.0 -> 0.50
+    assert "1.000 (exp_r & S_improv; 1 of 3 reach E) | 0.50 |" in row

@@ -236,12 +236,14 @@ def paper_comparison(runs: pd.DataFrame, t: pd.DataFrame, paper: pd.DataFrame, g
         big = 1e9
         tau = kendall_tau([x if x > -math.inf else -big for x in pv],
                           [x if x > -math.inf else -big for x in ov])
-        best_p = {VARIANTS[i] for i, x in enumerate(pv) if x == max(pv)}
-        best_o = {VARIANTS[i] for i, x in enumerate(ov) if x == max(ov)}
+        # the best variant among the converged ones; none when every cell is DNC
+        best_p = {VARIANTS[i] for i, x in enumerate(pv) if x == max(pv) > -math.inf}
+        best_o = {VARIANTS[i] for i, x in enumerate(ov) if x == max(ov) > -math.inf}
         n_num = int(sum(x > -math.inf for x in pv))
         L += ["", f"Same sign in {signs} of {n_num} numeric cells; Kendall tau of the rankings "
               f"(DNC ranked last) {_fmt(tau)}; best variant: paper "
-              f"{', '.join(map(_label, best_p))}, ours {', '.join(map(_label, best_o))} "
+              f"{', '.join(map(_label, best_p)) or 'none (all DNC)'}, ours "
+              f"{', '.join(map(_label, best_o)) or 'none (all DNC)'} "
               f"({'agree' if best_p & best_o else 'differ'}); DNC agrees in {dnc_agree} of 6.", ""]
         summary.append((case, signs, n_num, tau, bool(best_p & best_o), dnc_agree))
     if summary:
@@ -254,8 +256,9 @@ def paper_comparison(runs: pd.DataFrame, t: pd.DataFrame, paper: pd.DataFrame, g
     L += [f"| {c} | **{v}** | {e} |" for c, v, e in claims(runs, t, gts)]
     L += ["", "## Ground truths: Dijkstra against the certified optimum of the agent's objective",
           "", "The agent maximises its discounted return (gamma 0.9); the paper's ground truth "
-          "minimises exposure. Position: where the mean greedy discounted return of the best "
-          "variant lies between the Dijkstra path (0) and the optimum (1).", "",
+          "minimises exposure. Both are paths that reach E. Position: where the mean discounted "
+          "return of the best variant's greedy paths that reach E lies between the Dijkstra "
+          "path (0) and the optimum (1).", "",
           "| case | Dijkstra steps | Dijkstra exposure | Dijkstra disc. return | optimum steps | "
           "optimum disc. return | certified | trained greedy (best variant) | position |",
           "|---|---|---|---|---|---|---|---|---|"]
@@ -263,14 +266,19 @@ def paper_comparison(runs: pd.DataFrame, t: pd.DataFrame, paper: pd.DataFrame, g
         g = gts[case]
         dj, op = g["dijkstra"], g["optimum"]
         c = runs[runs["case"] == case]
-        if len(c):
-            means = c.groupby(["exploration", "sync"])["greedy_discounted_return"].mean()
+        won = c[c["greedy_won"].astype(bool)]
+        if not len(c):
+            trained, pos = "not trained", "n/a"
+        elif not len(won):
+            trained, pos = f"no greedy path reaches E ({len(c)} runs)", "n/a"
+        else:
+            means = won.groupby(["exploration", "sync"])["greedy_discounted_return"].mean()
             (be, bs), best = means.idxmax(), means.max()
             gap = op["discounted_return"] - dj["discounted_return"]
             pos = _fmt((best - dj["discounted_return"]) / gap) if abs(gap) > 1e-9 else "(same)"
-            trained = f"{_fmt(best, 3)} ({_label((be, bs))})"
-        else:
-            trained, pos = "not trained", "n/a"
+            n_of = int(((c["exploration"] == be) & (c["sync"] == bs)).sum())
+            n_won = int(((won["exploration"] == be) & (won["sync"] == bs)).sum())
+            trained = f"{_fmt(best, 3)} ({_label((be, bs))}; {n_won} of {n_of} reach E)"
         L.append(f"| {CASE_LABELS.get(case, case)} | {dj['steps']} | {_fmt(dj['exposure'], 3)} | "
                  f"{_fmt(dj['discounted_return'], 3)} | {op['steps']} | "
                  f"{_fmt(op['discounted_return'], 3)} | {'yes' if op['certified'] else 'no'} | "

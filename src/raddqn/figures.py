@@ -274,7 +274,7 @@ def fig5(R: Results, cases):
         row[0].set_ylabel(f"return per episode (moving avg, {R.window})")
         row[0].set_title(f"(a) {CASE_LABELS[cid]}: cumulative reward")
         _wins(row[1], ep, R, f"(b) {CASE_LABELS[cid]}: % of wins")
-        _winsteps(row[2], ep, gt)
+        _winsteps(row[2], ep, gt, R.window)
         row[2].set_title(f"(c) {CASE_LABELS[cid]}: steps of winning episodes")
         row[0].set_xlabel("episode")
         row[0].legend(fontsize=7)
@@ -291,13 +291,18 @@ def _wins(ax, ep, R, title):
     ax.legend(fontsize=7)
 
 
-def _winsteps(ax, ep, gt):
+def _winsteps(ax, ep, gt, window):
+    from matplotlib.ticker import MaxNLocator
+
     for seed, g in ep.groupby("seed"):
         w = g[g["win"] == 1]["steps"].to_numpy()
-        ax.plot(np.arange(1, len(w) + 1), w, lw=0.6, alpha=0.7, label=f"seed {seed}")
+        i = np.arange(1, len(w) + 1)
+        (line,) = ax.plot(i, moving_average(w, window), lw=1.3, label=f"seed {seed}")
+        ax.plot(i, w, lw=0.4, alpha=0.25, color=line.get_color())  # each winning episode
     _gt_line(ax, gt["dijkstra"]["steps"], "Dijkstra steps")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel("index of the winning episode")
-    ax.set_ylabel("steps (moves)")
+    ax.set_ylabel(f"steps (moves; faint: each, solid: moving avg, {window})")
     ax.legend(fontsize=6, ncol=2)
 
 
@@ -379,7 +384,7 @@ def winmoves(R: Results, cases):
     for row, cid in zip(axes, cases, strict=True):
         ep = _sel(R.episodes(cid), R.variant)
         _wins(row[0], ep, R, f"{CASE_LABELS[cid]}: % of wins")
-        _winsteps(row[1], ep, R.gt(cid))
+        _winsteps(row[1], ep, R.gt(cid), R.window)
         row[1].set_title(f"{CASE_LABELS[cid]}: steps of winning episodes")
     fig.tight_layout()
     return fig
@@ -540,7 +545,8 @@ CAPTIONS = {
     "seeds) with contours.",
     "fig5_three_sources_reward": "Paper Fig. 5: Cases III-V with {variant}: (a) return per "
     "episode against episodes, Dijkstra return dashed; (b) % of wins; (c) steps of each "
-    "winning episode against its index (one line per seed), Dijkstra steps dashed. " + _W,
+    "winning episode against its index (faint; solid: its moving average over {window} winning "
+    "episodes, one colour per seed), Dijkstra steps dashed. " + _W,
     "fig6_strength_variation": "Paper Fig. 6: V1, V2, V3 (S1 and S2 raised twenty-fold in "
     "turn): the trained agent's most frequent winning greedy path ({variant}, over seeds; black "
     "dashed) on the exposure field; A, B, C, ... mark the diversion points, where the path's "
@@ -548,7 +554,8 @@ CAPTIONS = {
     "fig7_training_compare": "Paper Fig. 7: Cases III-V, reward per step against episodes for "
     "the six exploration x sync variants; ground truth dashed. " + _W,
     "figS2_two_sources_winmoves": "Paper Fig. S2: Cases I and II with {variant}: % of wins "
-    "against episodes and steps of each winning episode, Dijkstra steps dashed. " + _W,
+    "against episodes and steps of each winning episode (faint; solid: moving average over "
+    "{window} winning episodes, one colour per seed), Dijkstra steps dashed. " + _W,
     "figS3_two_sources_training_compare": "Paper Fig. S3: Cases I and II, reward per step "
     "against episodes for the six variants; ground truth dashed. " + _W,
     "figS4_two_sources_training_compare_winmoves": "Paper Fig. S4: Cases I and II, % of wins "
