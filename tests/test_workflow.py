@@ -75,7 +75,7 @@ def test_bad_config_stops_before_any_job(wf, override, field):
 
 def _tiny(results):
     return ["--config", f"results={results}", "cases=[case1]", "table2_cases=[case1]",
-            "explorations=[restricted]", "syncs=[vanilla]", "seeds=[3007]", "episodes=150",
+            "explorations=[restricted]", "syncs=[vanilla]", "seeds=[3007]", "episodes=400",
             "checkpoint_every=20"]
 
 
@@ -93,6 +93,8 @@ def test_killed_workflow_resumes_to_identical_numbers(wf):
     t0 = time.time()
     while not ck.exists() and time.time() - t0 < 300 and proc.poll() is None:
         time.sleep(0.2)
+    # the first checkpoint comes at episode 20 of 400: the kill lands mid-training even on a
+    # loaded machine (with 150 episodes, run.json once existed after the kill under load)
     assert ck.exists() and proc.poll() is None, "no checkpoint before the end"
     time.sleep(1.0)
     os.killpg(proc.pid, signal.SIGINT)
