@@ -7,10 +7,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+import pandas as pd
 import pytest
 
 from raddqn.cli import main
-from raddqn.figures import ALL, FIGURES, _turns
+from raddqn.figures import ALL, FIGURES, Results, _best_variant, _turns, optimality_gap
 from raddqn.tables import VARIANTS
 
 REPO = Path(__file__).resolve().parents[1]
@@ -62,6 +64,37 @@ def test_missing_inputs_and_unknown_figure_are_one_line(tree, capsys):
 def test_turns_are_heading_changes():
     path = [(0, 9), (1, 8), (2, 7), (3, 7), (4, 7), (5, 6)]
     assert _turns(path) == [2, 4]
+
+
+def _runs(rows):
+    return pd.DataFrame([{"case": "case1", "exploration": e, "sync": s, "seed": i,
+                          "mean_reward_per_step": m, "dnc": d}
+                         for (e, s), vals in rows.items() for i, (m, d) in enumerate(vals)])
+
+
+def test_best_variant_is_table2s_best_among_the_converged():
+    rows = {v: [(0.1, False)] * 3 for v in VARIANTS}
+    rows[("vanilla", "vanilla")] = [(0.9, True)] * 3        # highest, but DNC
+    rows[("partial", "improvised")] = [(0.5, False)] * 2 + [(0.6, True)]  # 1 of 3 DNC: counts
+    assert _best_variant(_runs(rows), "case1") == (("partial", "improvised"), False)
+    all_dnc = {v: [(0.1 * k, True)] * 2 for k, v in enumerate(VARIANTS)}
+    assert _best_variant(_runs(all_dnc), "case1") == (VARIANTS[-1], True)
+
+
+def test_optimality_gap_marks_greedy_paths_that_miss_e(tree):
+    R = Results(tree, window=5)
+    runs = R.runs("case4")
+    fig = optimality_gap(R, ["case4"])
+    ax = fig.axes[0]
+    crosses = sum(len(ln.get_xdata()) for ln in ax.get_lines() if ln.get_marker() == "x")
+    dots = sum(len(ln.get_xdata()) for ln in ax.get_lines() if ln.get_marker() == ".")
+    won = runs["greedy_won"].astype(bool)
+    assert crosses == int((~won).sum()) and dots == int(won.sum())
+    labels = sorted(t.get_text() for t in ax.texts)
+    want = sorted(f"{int(won[(runs['exploration'] == e) & (runs['sync'] == s)].sum())}/2"
+                  for e, s in VARIANTS)
+    assert labels == want
+    assert np.isfinite([ln.get_ydata() for ln in ax.get_lines() if ln.get_linestyle() == "--"]).all()
 
 
 def test_workflow_figure_table_matches_the_package():

@@ -256,9 +256,10 @@ def paper_comparison(runs: pd.DataFrame, t: pd.DataFrame, paper: pd.DataFrame, g
     L += [f"| {c} | **{v}** | {e} |" for c, v, e in claims(runs, t, gts)]
     L += ["", "## Ground truths: Dijkstra against the certified optimum of the agent's objective",
           "", "The agent maximises its discounted return (gamma 0.9); the paper's ground truth "
-          "minimises exposure. Both are paths that reach E. Position: where the mean discounted "
-          "return of the best variant's greedy paths that reach E lies between the Dijkstra "
-          "path (0) and the optimum (1).", "",
+          "minimises exposure. Both are paths that reach E. Trained greedy: the variant whose "
+          "greedy paths that reach E have the highest mean discounted return (with how many of "
+          "its seeds reach E). Position: where that mean lies between the Dijkstra path (0) and "
+          "the optimum (1).", "",
           "| case | Dijkstra steps | Dijkstra exposure | Dijkstra disc. return | optimum steps | "
           "optimum disc. return | certified | trained greedy (best variant) | position |",
           "|---|---|---|---|---|---|---|---|---|"]

@@ -23,7 +23,7 @@ import pandas as pd
 from .cases import get_case
 from .reward import RewardConfig, exposure_field, path_exposure, reward_field
 from .stats import moving_average
-from .tables import CASE_LABELS, VARIANTS
+from .tables import CASE_LABELS, VARIANTS, table2
 
 __all__ = ["FIGURES", "CAPTIONS", "Results", "draw"]
 
@@ -454,15 +454,29 @@ def seeds_fig(R: Results, cases):
 
 
 def optimality_gap(R: Results, cases):
+    """Greedy discounted return per variant against the Dijkstra path's and the certified
+    optimum's. Mean and s.d. are over the seeds whose greedy path reaches E; a path that misses
+    E (x) is not comparable with the optimum, which must exit by the move limit."""
+    from matplotlib.transforms import blended_transform_factory
+
     fig, panels = _case_panels(cases, 4.2, 3.8)
     for k, (cid, ax) in enumerate(panels):
         runs, gt = R.runs(cid), R.gt(cid)
+        below = blended_transform_factory(ax.transData, ax.transAxes)
         for i, v in enumerate(VARIANTS):
-            d = _sel(runs, v)["greedy_discounted_return"].to_numpy()
-            if len(d):
-                ax.errorbar(i, d.mean(), yerr=d.std(ddof=1) if len(d) > 1 else 0, fmt="o",
+            sel = _sel(runs, v)
+            d = sel["greedy_discounted_return"].to_numpy(dtype=float)
+            won = sel["greedy_won"].astype(bool).to_numpy()
+            if not len(d):
+                continue
+            w = d[won]
+            if len(w):
+                ax.errorbar(i, w.mean(), yerr=w.std(ddof=1) if len(w) > 1 else 0, fmt="o",
                             color=COLOURS[v], capsize=3)
-                ax.plot(np.full(len(d), i) + 0.15, d, ".", color=COLOURS[v], alpha=0.5, ms=4)
+            ax.plot(np.full(len(w), i) + 0.15, w, ".", color=COLOURS[v], alpha=0.5, ms=4)
+            ax.plot(np.full(len(d) - len(w), i) + 0.15, d[~won], "x", color=COLOURS[v],
+                    ms=4, label="greedy path misses E" if k == 0 and i == 0 else None)
+            ax.text(i, 0.02, f"{len(w)}/{len(d)}", transform=below, ha="center", fontsize=6)
         ax.axhline(gt["dijkstra"]["discounted_return"], color="black", ls="--", lw=1,
                    label="Dijkstra path")
         ax.axhline(gt["optimum"]["discounted_return"], color="green", ls="-", lw=1,
@@ -470,11 +484,20 @@ def optimality_gap(R: Results, cases):
         ax.set_xticks(range(len(VARIANTS)), [_vname(v) for v in VARIANTS], rotation=60,
                       fontsize=7)
         ax.set_ylabel("greedy discounted return (γ = 0.9)")
-        ax.set_title(CASE_LABELS[cid])
+        ax.set_title(f"{CASE_LABELS[cid]} (k/n: seeds reaching E)", fontsize=9)
         if k == 0:
             ax.legend(fontsize=7)
     fig.tight_layout()
     return fig
+
+
+def _best_variant(runs: pd.DataFrame, cid: str) -> tuple[tuple[str, str], bool]:
+    """Table II's best variant of a case (highest mean reward per step among the non-DNC
+    variants) and whether every variant is DNC (then the highest mean of all)."""
+    t = table2(runs, "mean_reward_per_step", [cid], resamples=10)
+    ok = t[~t["dnc"]]
+    r = (ok if len(ok) else t).sort_values("mean", ascending=False, kind="stable").iloc[0]
+    return (r["exploration"], r["sync"]), not len(ok)
 
 
 def _case_panels(cases, w, h):
@@ -494,15 +517,15 @@ def paths_overview(R: Results, cases):
     for k, (cid, ax) in enumerate(panels):
         case, gt, runs = R.case(cid), R.gt(cid), R.runs(cid)
         _exposure(ax, fig, case)
-        means = runs.groupby(["exploration", "sync"])["greedy_discounted_return"].mean()
-        best = means.idxmax()
+        best, all_dnc = _best_variant(runs, cid)
         for i, p in enumerate(_paths_of(_sel(runs, best))):
             _path(ax, np.asarray(p) + (i - 2) * 0.04, color="black", lw=0.9, ms=0, alpha=0.8,
                   label="trained greedy paths" if i == 0 else None)
         _path(ax, gt["dijkstra"]["path"], color="cyan", ms=2.5, label="Dijkstra")
         _path(ax, gt["optimum"]["path"], color="lime", ls="--", ms=2.5, label="optimum")
         _marks(ax, case)
-        ax.set_title(f"{CASE_LABELS[cid]} (best: {_vname(best)})", fontsize=8)
+        ax.set_title(f"{CASE_LABELS[cid]} (best: {_vname(best)}{', all DNC' if all_dnc else ''})",
+                     fontsize=8)
         if k == 0:
             ax.legend(loc="lower left", fontsize=6)
     fig.tight_layout()
@@ -574,11 +597,15 @@ CAPTIONS = {
     "(reward per step, moving average over {window} episodes) of each of the five seeds; "
     "ground truth dashed.",
     "fig_optimality_gap": "Beyond the paper: per case, the discounted return (γ = 0.9) of the "
-    "final greedy path of each variant (mean ± s.d. over seeds, dots: seeds) against the "
-    "Dijkstra path's (dashed) and the certified optimum of the agent's objective (green).",
+    "final greedy path of each variant against the Dijkstra path's (dashed) and the certified "
+    "optimum of the agent's objective over paths that exit within the move limit (green). "
+    "Dots: seeds whose greedy path reaches E, with their mean ± s.d.; crosses: seeds whose "
+    "greedy path misses E (its return is not comparable with the optimum's and can lie above "
+    "it); k/n under each variant: seeds reaching E.",
     "fig_paths_overview": "Beyond the paper: per case, the exposure field with the Dijkstra "
     "path (cyan), the certified optimum of the agent's discounted return (green dashed) and the "
-    "trained greedy paths of the case's best variant over all seeds (black, offset slightly).",
+    "trained greedy paths of the case's best variant over all seeds (black, offset slightly); "
+    "best as in Table II: the highest mean reward per step among the variants that are not DNC.",
 }
 
 
