@@ -2,6 +2,7 @@
 
 import json
 import sys
+from pathlib import Path
 
 import yaml
 from snakemake.utils import validate
@@ -66,6 +67,29 @@ try:  # the trainer's own rules, when the package is importable here (the defaul
         except (TypeError, ValueError) as e:
             _config_error("hyper" if _c not in config.get("case_hyper", {}) else
                           f"case_hyper/{_c}", str(e))
+    from raddqn.cases import get_case
+
+    # runs already under ROOT must have been trained on the catalogue's layout: the catalogue is
+    # not a rule input (that would retrain every case at any edit), so an edited case is caught
+    # here, before any job, instead of being summarised with stale runs
+    def _layout(d):
+        return (d.get("grid_size"), list(d.get("start") or []), list(d.get("exit") or []),
+                [(list(s["pos"]), float(s["strength"])) for s in d.get("sources") or []])
+
+    for _c in CASES:
+        try:
+            _want = _layout(get_case(_c, config["cases_file"]).to_dict())
+        except ValueError as e:  # raddqn.cases.CaseError: already "file: case 'id': field: why"
+            sys.exit(f"config error: {e}")
+        for _p in sorted(Path(ROOT, "runs", _c).glob("*/seed*/run.json")):
+            try:
+                _got = _layout(json.loads(_p.read_text()).get("case") or {})
+            except (OSError, ValueError, KeyError, TypeError):
+                continue  # an unreadable run.json is the trainer's to rewrite
+            if _got != _want:
+                _config_error("cases_file", f"case {_c!r} in {config['cases_file']} is not the "
+                              f"layout {_p} was trained on: move or delete {ROOT}/runs/{_c} "
+                              "to train the new layout")
 except ImportError:
     pass
 

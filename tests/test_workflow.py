@@ -1,5 +1,6 @@
 """The Snakemake workflow, run for real in a copy of the repository's workflow files."""
 
+import json
 import os
 import re
 import shutil
@@ -54,6 +55,26 @@ def test_one_target_needs_only_its_case(wf):
     assert re.search(r"^train\s+6$", p.stdout, flags=re.M)
 
 
+def test_every_rule_declares_threads_resources_log_and_conda():
+    """What a cluster profile and --use-conda need of each rule (a `run:` rule cannot use a
+    conda environment, so it is exempt from `conda:`)."""
+    rules = {}
+    for f in sorted((REPO / "rules").glob("*.smk")):
+        for block in re.split(r"^(?=rule \w+:)", f.read_text(), flags=re.M)[1:]:
+            rules[re.match(r"rule (\w+):", block).group(1)] = block
+    assert {"train", "ground_truth", "summarize_case", "table2", "figure", "check"} <= set(rules)
+    for name, block in rules.items():
+        for key in ("threads:", "resources:", "log:", "cpus=", "mem_mb=", "runtime="):
+            assert f"    {key}" in block or f"        {key}" in block, (name, key)
+        if "\n    run:" not in block:
+            assert "\n    conda:\n        \"../envs/raddqn.yaml\"" in block, name
+    assert "gpu=" in rules["train"]
+    env = (REPO / "envs/raddqn.yaml").read_text()
+    for dep in ("pytorch=2.13.0", "snakemake", "gymnasium", "networkx", "pandas", "seaborn",
+                "frechetdist"):
+        assert dep in env, dep
+
+
 @pytest.mark.parametrize("override, field", [
     (["episodes=0"], "episodes"),
     (["grouping=seed"], "grouping"),
@@ -71,6 +92,28 @@ def test_bad_config_stops_before_any_job(wf, override, field):
     assert f": {field}: " in line, line
     assert "Traceback" not in out and "Job stats" not in out
     assert not (wf / "results").exists()
+
+
+def test_runs_of_an_edited_case_layout_stop_the_workflow(wf):
+    """The catalogue is not a rule input, so a case edited after training is caught before
+    any job: the runs on disk were trained on another layout."""
+    from raddqn.cases import get_case
+
+    run = wf / "results/runs/case1/restricted-vanilla/seed3007"
+    run.mkdir(parents=True)
+    case = get_case("case1").to_dict()
+    (run / "run.json").write_text(json.dumps({"case": case, "status": "complete"}))
+    p = smk(wf, "-n", "results/summary/case1/runs.csv", "--config", "cases=[case1]",
+            "table2_cases=[case1]")
+    assert p.returncode == 0, p.stderr[-2000:]
+    case["sources"][0]["strength"] = 7.0
+    (run / "run.json").write_text(json.dumps({"case": case, "status": "complete"}))
+    p = smk(wf, "-n", "results/summary/case1/runs.csv", "--config", "cases=[case1]",
+            "table2_cases=[case1]")
+    out = p.stdout + p.stderr
+    assert p.returncode != 0 and "Traceback" not in out
+    line = next(ln for ln in out.splitlines() if "config error" in ln)
+    assert ": cases_file: case 'case1'" in line and "results/runs/case1" in line, line
 
 
 def _tiny(results):
