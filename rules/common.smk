@@ -18,6 +18,32 @@ CONFIG_NAME = (workflow.configfiles[-1] if workflow.configfiles else "config/con
 if isinstance(config.get("seeds"), list):
     config["seeds"] = [int(s) if isinstance(s, str) and s.strip().isdigit() else s
                        for s in config["seeds"]]
+
+
+def _typed(v):
+    """`--config 'hyper={lr: 0.002}'` hands nested values over as strings: read them as YAML
+    scalars (numbers, booleans), recursively; a config file's typed values pass unchanged."""
+    if isinstance(v, dict):
+        return {k: _typed(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [_typed(x) for x in v]
+    if isinstance(v, str):
+        try:
+            t = yaml.safe_load(v)
+        except yaml.YAMLError:
+            return v
+        if isinstance(t, str):
+            try:
+                return float(t) if any(c in t for c in ".eE") else t
+            except ValueError:
+                return t
+        return t if isinstance(t, (int, float, bool)) or t is None else v
+    return v
+
+
+for _k in ("hyper", "case_hyper"):
+    if isinstance(config.get(_k), dict):
+        config[_k] = _typed(config[_k])
 try:
     validate(config, "../config/schema.yaml")
 except Exception as e:  # snakemake.exceptions.WorkflowError wrapping a jsonschema error
@@ -32,6 +58,7 @@ SYNCS = list(config["syncs"])
 SEEDS = list(config["seeds"])
 VARIANTS = [f"{e}-{s}" for e in EXPLORATIONS for s in SYNCS]
 TABLE_CASES = list(config["table2_cases"])
+TABLE_I_EPISODES = 5000  # raddqn.train.Hyper().episodes
 RUN_FILES = ["run.json", "episodes.csv", "trajectories.npz", "visits.npz", "greedy.json",
              "model.pt"]
 
@@ -109,7 +136,11 @@ def case_runs(case, files=RUN_FILES):
 def set_flags(case):
     """`--set KEY=VALUE` flags of a case's hyperparameters (values as JSON, which is YAML)."""
     h = case_hyper(case)
-    h.pop("episodes")
+    # the episode count goes to the shell's --episodes; repeated here when it is not Table I's,
+    # so that changing it reruns the training jobs (Snakemake's params trigger) while the
+    # default's jobs, shell and params stay as they were
+    if h["episodes"] == TABLE_I_EPISODES:
+        h.pop("episodes")
     return " ".join(f"--set {k}={json.dumps(v, separators=(',', ':'))!r}"
                     for k, v in sorted(h.items()))
 

@@ -116,6 +116,23 @@ def test_runs_of_an_edited_case_layout_stop_the_workflow(wf):
     assert ": cases_file: case 'case1'" in line and "results/runs/case1" in line, line
 
 
+def test_training_settings_reach_the_jobs_params(wf):
+    """A changed episode count or hyperparameter is in the training job's params (so Snakemake's
+    params trigger reruns it); the defaults add nothing, so existing default runs stay valid.
+    Nested --config values arrive as strings and are read back as numbers and booleans."""
+    def train_cmd(*config):
+        p = smk(wf, "-n", "-p", "results/summary/case1/runs.csv", "--config", "cases=[case1]",
+                "table2_cases=[case1]", *config, check=True)
+        return next(ln for ln in p.stdout.splitlines() if "raddqn train-batch" in ln)
+
+    assert "--set" not in train_cmd()
+    assert "--episodes 4000" in train_cmd("episodes=4000")
+    assert "--set episodes='4000'" in train_cmd("episodes=4000")
+    cmd = train_cmd("hyper={lr: 0.002, noise: false, hidden: [64, 32]}")
+    assert "--set lr='0.002'" in cmd and "--set noise='false'" in cmd
+    assert "--set hidden='[64,32]'" in cmd
+
+
 def _tiny(results):
     return ["--config", f"results={results}", "cases=[case1]", "table2_cases=[case1]",
             "explorations=[restricted]", "syncs=[vanilla]", "seeds=[3007]", "episodes=400",
