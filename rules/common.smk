@@ -14,35 +14,31 @@ def _config_error(field, reason):
 
 
 CONFIG_NAME = (workflow.configfiles[-1] if workflow.configfiles else "config/config.yaml")
-# `--config seeds=[1,2]` hands list items over as strings: take integer-looking ones as integers
-if isinstance(config.get("seeds"), list):
-    config["seeds"] = [int(s) if isinstance(s, str) and s.strip().isdigit() else s
-                       for s in config["seeds"]]
 
 
 def _typed(v):
-    """`--config 'hyper={lr: 0.002}'` hands nested values over as strings: read them as YAML
-    scalars (numbers, booleans), recursively; a config file's typed values pass unchanged."""
+    """`--config seeds=[1,2]` or `'hyper={lr: 0.002}'` hands nested values over as strings:
+    read them as YAML scalars (numbers, booleans), recursively; typed values pass unchanged."""
     if isinstance(v, dict):
         return {k: _typed(x) for k, x in v.items()}
     if isinstance(v, list):
         return [_typed(x) for x in v]
-    if isinstance(v, str):
+    if not isinstance(v, str):
+        return v
+    try:
+        t = yaml.safe_load(v)
+    except yaml.YAMLError:
+        return v
+    if isinstance(t, str):
         try:
-            t = yaml.safe_load(v)
-        except yaml.YAMLError:
-            return v
-        if isinstance(t, str):
-            try:
-                return float(t) if any(c in t for c in ".eE") else t
-            except ValueError:
-                return t
-        return t if isinstance(t, (int, float, bool)) or t is None else v
-    return v
+            return float(t)  # YAML 1.1 reads 1e-3 as a string
+        except ValueError:
+            return t
+    return t if t is None or isinstance(t, (int, float, bool)) else v
 
 
-for _k in ("hyper", "case_hyper"):
-    if isinstance(config.get(_k), dict):
+for _k in ("seeds", "hyper", "case_hyper"):
+    if isinstance(config.get(_k), (list, dict)):
         config[_k] = _typed(config[_k])
 try:
     validate(config, "../config/schema.yaml")
