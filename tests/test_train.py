@@ -407,3 +407,13 @@ def test_greedy_summary_and_regreedy_from_the_saved_model(tmp_path):
     (tmp_path / "greedy.json").write_text("{}")
     assert rio.regreedy(tmp_path) == g
     assert json.loads((tmp_path / "greedy.json").read_text()) == g
+
+
+def test_conversion_gate_per_strategy():
+    from raddqn.train import conversion_allowed
+
+    # vanilla never; restricted always (even before any episode); partial only past the gate
+    wins = torch.tensor([[0] * 10, [0] * 10, [1] * 4 + [0] * 6, [1] * 4 + [0] * 6,
+                         [1] * 3 + [0] * 7], dtype=torch.bool)
+    out = conversion_allowed(t(0, 1, 2, 2, 2), t(50, 0, 11, 10, 50), wins, H)
+    assert out.tolist() == [False, True, True, False, False]

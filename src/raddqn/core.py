@@ -82,6 +82,9 @@ class GridBatch:
         rew = np.stack([reward_field(c, reward).ravel() for c in cases])
         expo = np.stack([exposure_field(c, reward.gamma_const).ravel() for c in cases])
         self.passable = torch.as_tensor(np.isfinite(expo), device=dev)
+        # (R, C, 8): the move stays inside the grid and does not enter a source (fixed per
+        # floor); only the visited test changes during an episode
+        self.open_moves = self.nbr_in & self.passable[:, self.nbr_safe]
         # Source cells are never entered; keep their table entries finite but meaningless.
         self.reward_table = torch.as_tensor(np.where(np.isfinite(rew), rew, 0.0), dtype=dtype,
                                             device=dev)
@@ -97,6 +100,7 @@ class GridBatch:
             base[rows, 2 + i, src] = 1
         self.base_obs = base.reshape(self.R, self.obs_dim)
         self._rows = rows
+        self._one = torch.ones((), dtype=dtype, device=dev)
 
         self.pos = self.start.clone()
         self.visited = torch.zeros(self.R, self.C, dtype=torch.bool, device=dev)
@@ -117,8 +121,8 @@ class GridBatch:
 
     def select(self, lanes: torch.Tensor) -> None:
         """Keep only the given lanes (indices), in that order."""
-        for name in ("passable", "reward_table", "exposure_table", "start", "exit", "base_obs",
-                     "pos", "visited", "moves", "mask"):
+        for name in ("passable", "open_moves", "reward_table", "exposure_table", "start", "exit",
+                     "base_obs", "pos", "visited", "moves", "mask"):
             setattr(self, name, getattr(self, name)[lanes])
         self.cases = [self.cases[i] for i in lanes.tolist()]
         self.R = len(self.cases)
@@ -126,9 +130,8 @@ class GridBatch:
 
     def valid_mask(self) -> torch.Tensor:
         """``(R, 8)`` boolean: the moves allowed from the current cells."""
-        tgt = self.nbr_safe[self.pos]
-        return (self.nbr_in[self.pos] & self.passable.gather(1, tgt)
-                & ~self.visited.gather(1, tgt))
+        open_now = self.open_moves[self._rows, self.pos]
+        return open_now & ~self.visited.gather(1, self.nbr_safe[self.pos])
 
     def target(self, actions: torch.Tensor) -> torch.Tensor:
         """Cells the moves ``actions`` lead to (only meaningful for valid moves)."""
@@ -141,8 +144,7 @@ class GridBatch:
     def observe(self, noise: torch.Tensor | None = None) -> torch.Tensor:
         """``(R, obs_dim)`` observation of the current state, plus ``noise`` if given."""
         obs = self.base_obs.clone() if noise is None else self.base_obs + noise
-        obs[self._rows, self.pos] += 1
-        return obs
+        return obs.index_put_((self._rows, self.pos), self._one, accumulate=True)
 
     def step(self, actions: torch.Tensor):
         """Move every run by its (valid) action.
@@ -158,9 +160,8 @@ class GridBatch:
         self.mask = self.valid_mask()
         reward = self.reward_table.gather(1, cell[:, None])[:, 0]
         won = cell == self.exit
-        fail = torch.where(
-            self.moves > self.max_moves, FAIL_MOVE_LIMIT,
-            torch.where(self.mask.any(1), FAIL_NONE, FAIL_DEAD_END),
-        )
-        fail = torch.where(won, FAIL_NONE, fail)
+        # FAIL_MOVE_LIMIT (1) over the move limit, else FAIL_DEAD_END (2) with no valid move;
+        # FAIL_NONE (0) on a win
+        over = self.moves > self.max_moves
+        fail = (over | ~self.mask.any(1)).long() * (2 - over.long()) * (~won)
         return cell, reward, won, fail

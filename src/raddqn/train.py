@@ -301,15 +301,20 @@ def random_valid(mask: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
     return (mask.cumsum(1) <= pick[:, None]).sum(1)
 
 
-def conversion(explore, worse, first, expl, episodes_done, win_hist, h: Hyper) -> torch.Tensor:
-    """Algorithm 1: which exploratory moves become greedy ("converted", the paper's p/f).
-
-    ``restricted`` (expl 1) converts when the peek test ``worse`` holds, except on an
-    episode's first move; ``partial`` (expl 2) also needs more than ``pr_min_episodes``
-    finished episodes and a win ratio above ``pr_threshold`` over the last ``pr_window``.
-    ``vanilla`` (expl 0) never converts."""
+def conversion_allowed(expl, episodes_done, win_hist, h: Hyper) -> torch.Tensor:
+    """Algorithm 1's gate per run: ``restricted`` (expl 1) may always convert; ``partial``
+    (expl 2) only after more than ``pr_min_episodes`` finished episodes with a win ratio above
+    ``pr_threshold`` over the last ``pr_window``; ``vanilla`` (expl 0) never. It changes only
+    when an episode ends."""
     gate = (episodes_done > h.pr_min_episodes) & (win_hist.float().mean(1) > h.pr_threshold)
-    return explore & ~first & worse & ((expl == 1) | ((expl == 2) & gate))
+    return (expl == 1) | ((expl == 2) & gate)
+
+
+def conversion(explore, worse, first, expl, episodes_done, win_hist, h: Hyper) -> torch.Tensor:
+    """Algorithm 1: which exploratory moves become greedy ("converted", the paper's p/f): an
+    exploratory move of a run whose gate (:func:`conversion_allowed`) is open, when the peek
+    test ``worse`` holds, except on an episode's first move."""
+    return explore & ~first & worse & conversion_allowed(expl, episodes_done, win_hist, h)
 
 
 def next_epsilon(eps: torch.Tensor, h: Hyper) -> torch.Tensor:
@@ -411,7 +416,6 @@ class Trainer:
         self.m = self.mlp.zeros(R, dev, dt)
         self.v = self.mlp.zeros(R, dev, dt)
         self.adam_step = torch.zeros((), dtype=dt, device=dev)
-        self._bind()
 
         # replay memory (the fill level is the same for every lane: one move per tick)
         M = h.replay_size
@@ -455,12 +459,16 @@ class Trainer:
         self._code_buf = torch.zeros(h.chunk, R, dtype=torch.int32, device=dev)
         self._flushed = 0
         self.results: dict[int, RunResult] = {}
+        self._one64 = torch.ones((), dtype=torch.float64, device=dev)
+        self._bind()
 
     def _bind(self) -> None:
-        """Views of the flat parameter rows (valid until the rows are reallocated)."""
+        """Views of the flat parameter rows (valid until the rows are reallocated) and the
+        state derived from the lanes' statistics."""
         self.vP, self.vG = self.mlp.views(self.P), self.mlp.views(self.G)
         self.vT = self.mlp.views(self.P_target)
         self.any_improv = bool(self.improv.any())
+        self.allowed = conversion_allowed(self.expl, self.ep, self.win_hist, self.h)
 
     # ---------------------------------------------------------------------------- streams --
     def _refill(self) -> None:
@@ -495,9 +503,10 @@ class Trainer:
             worse = env.peek(rand_a) < self.prev_r
         else:  # Algorithm 1 box: follow the greedy move when it earns more than last time
             worse = env.peek(greedy) > self.prev_r
-        convert = conversion(explore, worse, self.first, self.expl, self.ep, self.win_hist, h)
+        # conversion(), with the gate kept up to date at episode ends
+        convert = explore & ~self.first & worse & self.allowed
         action = torch.where(explore & ~convert, rand_a, greedy)
-        atype = torch.where(convert, 2, torch.where(explore, 0, 1))
+        atype = convert.long() * 2 + (~explore).long()  # 0 random, 1 model, 2 converted
 
         # 2. move, observe, remember
         cell, r, won, fail = env.step(action)
@@ -523,24 +532,20 @@ class Trainer:
                             h.leaky_slope)
             self.adam_step += 1
             adam_step(self.P, self.G, self.m, self.v, self.adam_step, h)
-            self.bad |= ~torch.isfinite(loss)
+            # (a NaN or infinite loss shows in the episode's loss sum: checked at its end)
             # 4. sync (Algorithm 2), checked after every training step
             self._sync()
 
-        # 5. bookkeeping and episode ends
+        # 5. bookkeeping (the episode's sums; steps, win and epsilon are filled in at its end)
         ended = won | (fail != 0)
         a = self.acc
-        a[:, 0] += 1
-        a[:, 2] += r
-        a[:, 3] += self.disc * r
-        a[rows, 5 + atype] += 1
+        rr = r.double()
+        a[:, 2:4] += torch.stack([rr, self.disc * rr], 1)
+        a.index_put_((rows, 5 + atype), self._one64, accumulate=True)
         if loss is not None:
             a[:, 11] += loss
             a[:, 12] += 1
         self.disc *= h.gamma
-        a[:, 1] = won.double()
-        a[:, 4] = self.eps
-        self.logs[rows, self.ep.clamp(max=h.episodes - 1)] = a
         self.prev_r = r
         self.first = ended
         self.obs = s2
@@ -575,6 +580,13 @@ class Trainer:
     def _end_episodes(self, ended: torch.Tensor, won: torch.Tensor) -> None:
         h = self.h
         e = ended
+        a = self.acc
+        a[:, 0] = self.env.moves
+        a[:, 1] = won.double()
+        a[:, 4] = self.eps
+        self.bad |= e & ~torch.isfinite(a[:, 11])
+        lanes = e.nonzero()[:, 0]
+        self.logs[lanes, self.ep[lanes].clamp(max=h.episodes - 1)] = a[lanes]
         self.ep += e.long()
         self.wins += (e & won).long()
         steps = self.acc[:, 0]
@@ -592,6 +604,7 @@ class Trainer:
         self.rwf_new_max = torch.where(e, rwf > self.rwf_best, self.rwf_new_max)
         self.rwf_best = torch.where(e, torch.maximum(self.rwf_best, rwf), self.rwf_best)
         self.eps = torch.where(e, next_epsilon(self.eps, h), self.eps)
+        self.allowed = conversion_allowed(self.expl, self.ep, self.win_hist, h)
         self.acc[e] = 0
         self.disc = torch.where(e, 1.0, self.disc)
         self.prev_r = torch.where(e, 0.0, self.prev_r)
