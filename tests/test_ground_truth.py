@@ -189,15 +189,35 @@ def test_case4_hot_near_E_cold_near_S_and_needs_diversions(truths):
     assert changes >= 2 and d["path"] != DIAGONAL  # it does both
 
 
-def test_case4_optimum_lingers_near_S(truths):
+#: Sources clustered tight round E (this project's earlier Case IV reconstruction): under the
+#: discounted objective, staying near S pays more than exiting.
+LINGER = case_from_dict({
+    "title": "sources tight round E", "provenance": "test layout", "grid_size": 10,
+    "start": [0, 9], "exit": [9, 0],
+    "sources": [{"name": "S1", "pos": [6, 1], "strength": 5},
+                {"name": "S2", "pos": [8, 3], "strength": 5},
+                {"name": "S3", "pos": [4, 3], "strength": 5}]}, "linger")
+
+
+def test_case4_optimum_exits_so_lingering_is_a_learning_failure(truths):
     """Paper Case IV asks whether the agent "opts to avoid exiting to remain in the
-    low-radiation zone around the entrance": under the discounted objective it does, using every
-    allowed move (the win on move max_moves + 1 = 31 counts), unlike the Dijkstra path."""
+    low-radiation zone around the entrance". For case4 the exact optimum of the agent's own
+    objective exits about as fast as the Dijkstra path, so a policy that stays near S has
+    not learned the objective."""
     o, d = truths["case4"]["optimum"], truths["case4"]["dijkstra"]
+    assert o["certified"]
+    assert o["steps"] <= d["steps"] + 2
+    assert o["discounted_return"] >= d["discounted_return"]
+
+
+def test_an_optimum_can_linger_near_S():
+    """With sources tight round E it does pay to avoid exiting: the certified optimum uses every
+    allowed move (the win on move max_moves + 1 = 31 counts), unlike the Dijkstra path."""
+    o, d = optimum(LINGER), dijkstra(LINGER)
     assert o["certified"] and o["method"] == "branch-and-bound"
     assert o["steps"] == 31 > d["steps"]
     assert o["discounted_return"] > d["discounted_return"]
-    shorter = optimum(CATALOGUE["case4"], max_moves=15)
+    shorter = optimum(LINGER, max_moves=15)
     assert shorter["certified"] and shorter["steps"] <= 16
     assert shorter["discounted_return"] <= o["discounted_return"]
 
@@ -282,8 +302,8 @@ def test_optimum_equals_exhaustive_enumeration_on_random_tiny_floors():
         assert o["discounted_return"] == pytest.approx(best, rel=1e-12, abs=1e-12)
 
 
-def test_optimum_out_of_budget_is_reported_honestly(truths):
-    case, full = CATALOGUE["case4"], truths["case4"]["optimum"]
+def test_optimum_out_of_budget_is_reported_honestly():
+    case, full = LINGER, optimum(LINGER)
     o = optimum(case, node_budget=50)
     assert o["method"] == "branch-and-bound" and not o["certified"] and o["nodes"] > 50
     assert _is_episode(case, o["path"])

@@ -2,7 +2,7 @@ import pandas as pd
 import pytest
 
 from raddqn.compare import paper_check
-from raddqn.tables import VARIANTS, read_paper_table, table2, to_latex, to_markdown
+from raddqn.tables import VARIANT_LABELS, VARIANTS, read_paper_table, table2, to_latex, to_markdown
 
 
 def _runs(values, dnc=None):
@@ -83,6 +83,10 @@ def test_comparison_has_no_best_variant_when_all_dnc_and_uses_only_paths_reachin
                     "grid_size": 10}}
     text = paper_comparison(runs, t, paper, gt, 0.95)
     assert "ours none (all DNC) (differ)" in text
+    # tied best variants (the paper's six equal values) are listed in Table II's order, so the
+    # text does not change with Python's string hashing from one process to the next
+    tied = ", ".join(VARIANT_LABELS[v][0] for v in VARIANTS)
+    assert f"best variant: paper {tied}, ours none" in text
     row = next(ln for ln in text.splitlines() if ln.startswith("| Case I | 9 |"))
     # best variant over the seed-0 paths only: restricted-improvised, 2 x 0.5 = 1.0 -> 0.50
     assert "1.000 (exp_r & S_improv; 1 of 3 reach E) | 0.50 |" in row

@@ -242,8 +242,8 @@ def paper_comparison(runs: pd.DataFrame, t: pd.DataFrame, paper: pd.DataFrame, g
         n_num = int(sum(x > -math.inf for x in pv))
         L += ["", f"Same sign in {signs} of {n_num} numeric cells; Kendall tau of the rankings "
               f"(DNC ranked last) {_fmt(tau)}; best variant: paper "
-              f"{', '.join(map(_label, best_p)) or 'none (all DNC)'}, ours "
-              f"{', '.join(map(_label, best_o)) or 'none (all DNC)'} "
+              f"{', '.join(_label(v) for v in VARIANTS if v in best_p) or 'none (all DNC)'}, "
+              f"ours {', '.join(_label(v) for v in VARIANTS if v in best_o) or 'none (all DNC)'} "
               f"({'agree' if best_p & best_o else 'differ'}); DNC agrees in {dnc_agree} of 6.", ""]
         summary.append((case, signs, n_num, tau, bool(best_p & best_o), dnc_agree))
     if summary:
