@@ -145,16 +145,19 @@ def test_killed_workflow_resumes_to_identical_numbers(wf):
     smk(wf, "results/a/" + run + "/run.json", *_tiny("results/a"), check=True)
     env = {**os.environ, "PATH": BIN + os.pathsep + os.environ.get("PATH", "")}
     target = "results/b/" + run + "/run.json"
+    # A shell starts background commands with SIGINT ignored, and an ignored signal is
+    # inherited: under `bash .ci/run &` the Ctrl-C below would never reach snakemake. Restore
+    # the default in the child so that it is the interrupt a user at a terminal sends.
     proc = subprocess.Popen([os.path.join(BIN, "snakemake"), "--cores", "2", target,
                              *_tiny("results/b")], cwd=wf, env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
+                            start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     ck = wf / "results/b" / run / "checkpoint.pt"
     t0 = time.time()
     while not ck.exists() and time.time() - t0 < 300 and proc.poll() is None:
         time.sleep(0.2)
-    # the first checkpoint comes at episode 20 of 400: the kill lands mid-training even on a
-    # loaded machine (with 150 episodes, run.json once existed after the kill under load)
+    # the first checkpoint comes at episode 20 of 400: the kill lands mid-training
     assert ck.exists() and proc.poll() is None, "no checkpoint before the end"
     time.sleep(1.0)
     os.killpg(proc.pid, signal.SIGINT)
