@@ -18,6 +18,7 @@ from raddqn.train import (
     Trainer,
     adam_step,
     conversion,
+    conversion_allowed,
     greedy_path,
     mse_grad,
     next_epsilon,
@@ -45,7 +46,7 @@ def test_conversion_rules_per_strategy():
     ep = t(50, 50, 50, 50)
     wins = torch.tensor([[1] * 10, [1] * 10, [1, 1, 1, 1] + [0] * 6, [1, 1, 1] + [0] * 7],
                         dtype=torch.bool)
-    out = conversion(explore, worse, first, expl, ep, wins, H)
+    out = conversion(explore, worse, first, conversion_allowed(expl, ep, wins, H))
     # 4/10 = 0.4 > 0.3 converts; 3/10 = 0.3 is not above the threshold
     assert out.tolist() == [False, True, True, False]
 
@@ -53,13 +54,15 @@ def test_conversion_rules_per_strategy():
 def test_conversion_needs_exploration_peek_and_not_first_move():
     expl, ep = t(1, 1, 1, 1), t(50, 50, 50, 50)
     wins = torch.ones(4, 10, dtype=torch.bool)
-    out = conversion(t(T, F_, T, T), t(T, T, F_, T), t(F_, F_, F_, T), expl, ep, wins, H)
+    allowed = conversion_allowed(expl, ep, wins, H)
+    out = conversion(t(T, F_, T, T), t(T, T, F_, T), t(F_, F_, F_, T), allowed)
     assert out.tolist() == [True, False, False, False]
 
 
 def test_partial_waits_for_more_than_ten_episodes():
     wins = torch.ones(3, 10, dtype=torch.bool)
-    out = conversion(t(T, T, T), t(T, T, T), t(F_, F_, F_), t(2, 2, 2), t(10, 11, 5), wins, H)
+    allowed = conversion_allowed(t(2, 2, 2), t(10, 11, 5), wins, H)
+    out = conversion(t(T, T, T), t(T, T, T), t(F_, F_, F_), allowed)
     assert out.tolist() == [False, True, False]
 
 
@@ -410,8 +413,6 @@ def test_greedy_summary_and_regreedy_from_the_saved_model(tmp_path):
 
 
 def test_conversion_gate_per_strategy():
-    from raddqn.train import conversion_allowed
-
     # vanilla never; restricted always (even before any episode); partial only past the gate
     wins = torch.tensor([[0] * 10, [0] * 10, [1] * 4 + [0] * 6, [1] * 4 + [0] * 6,
                          [1] * 3 + [0] * 7], dtype=torch.bool)

@@ -237,15 +237,16 @@ def paper_comparison(runs: pd.DataFrame, t: pd.DataFrame, paper: pd.DataFrame, g
         tau = kendall_tau([x if x > -math.inf else -big for x in pv],
                           [x if x > -math.inf else -big for x in ov])
         # the best variant among the converged ones; none when every cell is DNC
-        best_p = {VARIANTS[i] for i, x in enumerate(pv) if x == max(pv) > -math.inf}
-        best_o = {VARIANTS[i] for i, x in enumerate(ov) if x == max(ov) > -math.inf}
+        best_p = [v for v, x in zip(VARIANTS, pv, strict=True) if x == max(pv) > -math.inf]
+        best_o = [v for v, x in zip(VARIANTS, ov, strict=True) if x == max(ov) > -math.inf]
+        agree = bool(set(best_p) & set(best_o))
         n_num = int(sum(x > -math.inf for x in pv))
         L += ["", f"Same sign in {signs} of {n_num} numeric cells; Kendall tau of the rankings "
               f"(DNC ranked last) {_fmt(tau)}; best variant: paper "
-              f"{', '.join(_label(v) for v in VARIANTS if v in best_p) or 'none (all DNC)'}, "
-              f"ours {', '.join(_label(v) for v in VARIANTS if v in best_o) or 'none (all DNC)'} "
-              f"({'agree' if best_p & best_o else 'differ'}); DNC agrees in {dnc_agree} of 6.", ""]
-        summary.append((case, signs, n_num, tau, bool(best_p & best_o), dnc_agree))
+              f"{', '.join(map(_label, best_p)) or 'none (all DNC)'}, ours "
+              f"{', '.join(map(_label, best_o)) or 'none (all DNC)'} "
+              f"({'agree' if agree else 'differ'}); DNC agrees in {dnc_agree} of 6.", ""]
+        summary.append((case, signs, n_num, tau, agree, dnc_agree))
     if summary:
         L += ["### Summary", "", "| case | same sign | Kendall tau | best agrees | DNC agrees |",
               "|---|---|---|---|---|"]

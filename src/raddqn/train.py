@@ -310,11 +310,11 @@ def conversion_allowed(expl, episodes_done, win_hist, h: Hyper) -> torch.Tensor:
     return (expl == 1) | ((expl == 2) & gate)
 
 
-def conversion(explore, worse, first, expl, episodes_done, win_hist, h: Hyper) -> torch.Tensor:
+def conversion(explore, worse, first, allowed) -> torch.Tensor:
     """Algorithm 1: which exploratory moves become greedy ("converted", the paper's p/f): an
-    exploratory move of a run whose gate (:func:`conversion_allowed`) is open, when the peek
-    test ``worse`` holds, except on an episode's first move."""
-    return explore & ~first & worse & conversion_allowed(expl, episodes_done, win_hist, h)
+    exploratory move of a run whose gate ``allowed`` (:func:`conversion_allowed`) is open, when
+    the peek test ``worse`` holds, except on an episode's first move."""
+    return explore & ~first & worse & allowed
 
 
 def next_epsilon(eps: torch.Tensor, h: Hyper) -> torch.Tensor:
@@ -503,8 +503,7 @@ class Trainer:
             worse = env.peek(rand_a) < self.prev_r
         else:  # Algorithm 1 box: follow the greedy move when it earns more than last time
             worse = env.peek(greedy) > self.prev_r
-        # conversion(), with the gate kept up to date at episode ends
-        convert = explore & ~self.first & worse & self.allowed
+        convert = conversion(explore, worse, self.first, self.allowed)  # gate: episode ends
         action = torch.where(explore & ~convert, rand_a, greedy)
         atype = convert.long() * 2 + (~explore).long()  # 0 random, 1 model, 2 converted
 
@@ -589,7 +588,7 @@ class Trainer:
         self.logs[lanes, self.ep[lanes].clamp(max=h.episodes - 1)] = a[lanes]
         self.ep += e.long()
         self.wins += (e & won).long()
-        steps = self.acc[:, 0]
+        steps = a[:, 0]
         # histories: last pr_window outcomes, last wins' steps, last episodes' steps
         self.win_hist = torch.where(e[:, None], torch.cat([self.win_hist[:, 1:], won[:, None]], 1),
                                     self.win_hist)
