@@ -20,6 +20,7 @@ from raddqn.train import (
     conversion,
     conversion_allowed,
     greedy_path,
+    improvised_gates,
     mse_grad,
     next_epsilon,
     random_valid,
@@ -237,6 +238,31 @@ def test_compounded_sf_option_shrinks_the_period():
     assert float(sf[0]) == pytest.approx(300.0)
     _, _, _, sf_plain = _sync(*args)
     assert float(sf_plain[0]) == 600.0  # the release recomputes F from 600 every time
+
+
+def test_trainer_keeps_algorithm_2_gates_current_between_episode_ends():
+    """The trainer computes Algorithm 2's episode-level half only when an episode ends (and
+    after lanes change); at every tick it must equal the half computed from the state then."""
+    tr = Trainer([RunSpec("case1", "partial", "improvised", 3), RunSpec("case1", "vanilla",
+                  "improvised", 4), RunSpec("case1", "restricted", "vanilla", 5)],
+                 Hyper(episodes=150))
+    checked = fast_seen = slow_seen = 0
+    while not tr.finished:
+        tr.tick()
+        if tr.finished:
+            break
+        if not tr.any_improv:  # the improvised runs have finished
+            assert tr.sync_F is None
+            continue
+        F, fast_ok, slow_ok, _ = improvised_gates(
+            tr.improv, tr.ep, tr.wins, tr.rwf, tr.rwf_new_max, tr.win_steps, tr.steps_hist,
+            tr.steps_total, tr.sf, tr.h)
+        assert torch.equal(F, tr.sync_F) and torch.equal(fast_ok, tr.fast_ok)
+        assert torch.equal(slow_ok, tr.slow_ok)
+        checked += 1
+        fast_seen += int(fast_ok.any())
+        slow_seen += int(slow_ok.any())
+    assert checked > 3000 and fast_seen > 100 and slow_seen > 1000  # both gates opened
 
 
 # ------------------------------------------------------------------- whole-run behaviour --

@@ -345,8 +345,23 @@ def sync_decision(unsynced, improv, episodes_done, wins, rwf, rwf_new_max, win_s
     and only while the running win fraction ``rwf`` is below 1. With R the win fraction and
     F = S_f (1 - R): if W < 5 wins, fast when the counter > F and ``rwf`` is a new maximum,
     else slow when the counter > uf F; if W > 5, fast also needs the mean steps of the last 5
-    wins below the mean steps of all episodes but the last 10; W = 5 exactly: no update."""
-    regular = ~improv & (unsynced % h.sync_every == 0)
+    wins below the mean steps of all episodes but the last 10; W = 5 exactly: no update.
+
+    It is the two halves below: :func:`improvised_gates`, which depends only on finished
+    episodes (the trainer computes it when an episode ends), and :func:`sync_now`, the
+    per-move comparison of the counter with the period."""
+    F, fast_ok, slow_ok, sf = improvised_gates(improv, episodes_done, wins, rwf, rwf_new_max,
+                                               win_steps, steps_hist, steps_total, sf, h)
+    return (*sync_now(unsynced, improv, F, fast_ok, slow_ok, h), sf)
+
+
+def improvised_gates(improv, episodes_done, wins, rwf, rwf_new_max, win_steps, steps_hist,
+                     steps_total, sf, h: Hyper):
+    """Algorithm 2's episode-level half (see :func:`sync_decision`): the period F per run,
+    whether a fast update may happen (``fast_ok``: improvised, active, rwf < 1, W != 5, rwf a
+    new maximum and, when W > 5, the recent wins shorter than older episodes) and whether a
+    slow one may (``slow_ok``: improvised, active, rwf < 1, W != 5); and S_f, compounded
+    once per call with ``compound_sf`` (so that reading needs a call every move)."""
     active = improv & (episodes_done > h.improv_min_episodes)
     R = wins.double() / episodes_done.clamp(min=1)
     if h.compound_sf:
@@ -355,17 +370,23 @@ def sync_decision(unsynced, improv, episodes_done, wins, rwf, rwf_new_max, win_s
     else:
         F = h.sync_every * (1 - R)
     go = active & (rwf < 1)
-    over_f, over_2f = unsynced > F, unsynced > h.slowness * F
     last_wins = win_steps.mean(1)
     older = (steps_total - steps_hist.sum(1)) / (
         episodes_done - h.improv_exclude_last).clamp(min=1)
     few = go & (wins < h.improv_min_wins)
     many = go & (wins > h.improv_min_wins)
-    fast_few = few & over_f & rwf_new_max
-    fast_many = many & over_f & rwf_new_max & (last_wins < older)
-    fast = fast_few | fast_many
-    slow = (few & ~fast_few & over_2f) | (many & ~fast_many & over_2f)
-    return regular, fast, slow, sf
+    fast_ok = (few | (many & (last_wins < older))) & rwf_new_max
+    return F, fast_ok, few | many, sf
+
+
+def sync_now(unsynced, improv, F, fast_ok, slow_ok, h: Hyper):
+    """Algorithm 2's per-move half (see :func:`sync_decision`): ``regular`` every
+    ``sync_every`` moves for vanilla sync; ``fast`` once the counter passes F; ``slow`` once
+    it passes uf F when no fast update is due."""
+    regular = ~improv & (unsynced % h.sync_every == 0)
+    fast = fast_ok & (unsynced > F)
+    slow = slow_ok & ~fast & (unsynced > h.slowness * F)
+    return regular, fast, slow
 
 
 def run_generator(seed: int, device) -> torch.Generator:
@@ -469,6 +490,7 @@ class Trainer:
         self.vT = self.mlp.views(self.P_target)
         self.any_improv = bool(self.improv.any())
         self.allowed = conversion_allowed(self.expl, self.ep, self.win_hist, self.h)
+        self._gates()
 
     # ---------------------------------------------------------------------------- streams --
     def _refill(self) -> None:
@@ -554,12 +576,25 @@ class Trainer:
         if k == h.chunk - 1:
             self._flush()
 
+    def _gates(self) -> None:
+        """Algorithm 2's episode-level half, kept until the next episode ends (with
+        ``compound_sf`` S_f changes every move, so :meth:`_sync` does it all every move)."""
+        self.sync_F = self.fast_ok = self.slow_ok = None  # none while no lane needs them
+        if self.any_improv and not self.h.compound_sf:
+            self.sync_F, self.fast_ok, self.slow_ok, _ = improvised_gates(
+                self.improv, self.ep, self.wins, self.rwf, self.rwf_new_max, self.win_steps,
+                self.steps_hist, self.steps_total, self.sf, self.h)
+
     def _sync(self) -> None:
         h = self.h
-        if self.any_improv:
+        if self.any_improv and h.compound_sf:
             regular, fast, slow, self.sf = sync_decision(
                 self.unsynced, self.improv, self.ep, self.wins, self.rwf, self.rwf_new_max,
                 self.win_steps, self.steps_hist, self.steps_total, self.sf, h)
+            upd = regular | fast | slow
+        elif self.any_improv:
+            regular, fast, slow = sync_now(self.unsynced, self.improv, self.sync_F,
+                                           self.fast_ok, self.slow_ok, h)
             upd = regular | fast | slow
         else:
             regular = upd = self.unsynced % h.sync_every == 0
@@ -604,6 +639,7 @@ class Trainer:
         self.rwf_best = torch.where(e, torch.maximum(self.rwf_best, rwf), self.rwf_best)
         self.eps = torch.where(e, next_epsilon(self.eps, h), self.eps)
         self.allowed = conversion_allowed(self.expl, self.ep, self.win_hist, h)
+        self._gates()
         self.acc[e] = 0
         self.disc = torch.where(e, 1.0, self.disc)
         self.prev_r = torch.where(e, 0.0, self.prev_r)
