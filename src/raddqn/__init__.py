@@ -1,16 +1,22 @@
 """raddqn: a reproducible replication suite for RadDQN (Sadhu, Sadhu and Anand).
 
-Importing the package registers the Gymnasium environment ``RadGrid-v0``.
+Importing the package registers the Gymnasium environment ``RadGrid-v0``. Gymnasium is a
+dependency of the package, but the trainer and ``raddqn bench`` need only torch, NumPy,
+PyYAML and tqdm, so they also run from a source tree (``PYTHONPATH=src``) on a machine that
+lacks Gymnasium, such as a GPU image with no package registry (``benchmarks/cuda_check.sh``).
 """
 
 from importlib.metadata import PackageNotFoundError, version
-
-import gymnasium
 
 try:
     __version__ = version("raddqn")
 except PackageNotFoundError:  # pragma: no cover - running from a source tree
     __version__ = "0.0.0"
 
-if "RadGrid-v0" not in gymnasium.registry:
+try:
+    import gymnasium
+except ImportError:  # pragma: no cover - exercised in a subprocess by tests/test_train.py
+    gymnasium = None
+
+if gymnasium is not None and "RadGrid-v0" not in gymnasium.registry:
     gymnasium.register(id="RadGrid-v0", entry_point="raddqn.env:RadGridEnv")

@@ -4,9 +4,13 @@
 (b) 30 runs in one batch: the case x the 6 variants x the release's 5 seeds;
 (c) 240 runs in one batch: 8 cases x 6 variants x 5 seeds (for a GPU).
 
-For each: wall time, seconds per run, moves per second, and the matrix-multiply work of the
-runs (counted from the network shapes and the moves made) as a fraction of a peak fp32 GEMM
-rate measured in the same process.
+For each: wall time, seconds per run, moves per second, milliseconds per lockstep tick (a
+fresh batch ticks as often as its longest run moves), and the matrix-multiply work of the runs
+(counted from the network shapes and the moves made) as a fraction of a peak fp32 GEMM rate
+measured in the same process. (c) trains one batch per (grid size, source count) group and
+prints a line per group as it finishes: one after another, or with ``--jobs N`` in N processes
+at once (on a GPU the groups then share the device; on a CPU each process gets
+threads / N torch threads).
 """
 
 from __future__ import annotations
@@ -60,8 +64,9 @@ def _row(name, specs, h, device, cases_path, peak):
     moves = sum(r.moves for r in res)
     d_in = (res[0].case.n_sources + 2) * res[0].case.grid_size ** 2
     flops = sum(matmul_flops(r.moves, d_in, h) for r in res)
+    ticks = max(r.moves for r in res)
     return (name, len(specs), wall, wall / len(specs), moves, moves / wall,
-            flops / wall / 1e9, flops / wall / peak)
+            flops / wall / 1e9, flops / wall / peak, 1e3 * wall / ticks, ticks)
 
 
 def main(args) -> int:
@@ -99,32 +104,59 @@ def main(args) -> int:
     for w, specs in plans:
         name = {"a": "(a) one run", "b": "(b) 30 runs", "c": "(c) 240 runs"}[w]
         if w == "c":  # cases with different source counts train as separate batches
-            rows.append(_grouped_row(name, specs, h, device, args.cases, peak))
+            _print([], header=len(rows) == 0)
+            rows.append(_grouped_row(name, specs, h, device, args.cases, peak, args.jobs))
+            _print(rows[-1:], header=False)
         else:
             rows.append(_row(name, specs, h, device, args.cases, peak))
-        _print(rows[-1:], header=len(rows) == 1)
+            _print(rows[-1:], header=len(rows) == 1)
     return 0
 
 
-def _grouped_row(name, specs, h, device, cases_path, peak):
+def _group_row(name, specs, h, device, cases_path, peak, threads):
+    """One group's row, in a worker process of ``--jobs``."""
+    torch.set_num_threads(threads)
+    return _row(name, specs, h, device, cases_path, peak)
+
+
+def _grouped_row(name, specs, h, device, cases_path, peak, jobs=1):
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
     from .cases import get_case
 
     groups: dict[tuple, list] = {}
     for s in specs:
         c = get_case(s.case, cases_path)
         groups.setdefault((c.grid_size, c.n_sources), []).append(s)
-    parts = [_row(name, g, h, device, cases_path, peak) for g in groups.values()]
-    wall = sum(p[2] for p in parts)
+    named = [(f"  {n}x{n}, {k} src", g) for (n, k), g in groups.items()]
+    parts = []
+    t = time.perf_counter()
+    if jobs == 1:
+        for label, g in named:
+            parts.append(_row(label, g, h, device, cases_path, peak))
+            _print(parts[-1:], header=False)
+    else:
+        threads = max(1, torch.get_num_threads() // jobs)
+        with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn")) as ex:
+            futures = [ex.submit(_group_row, label, g, h, device, cases_path, peak, threads)
+                       for label, g in named]
+            for f in as_completed(futures):
+                parts.append(f.result())
+                _print(parts[-1:], header=False)
+    wall = time.perf_counter() - t
     moves = sum(p[4] for p in parts)
     gflop = sum(p[6] * p[2] for p in parts)
+    # ticks on the critical path: all of them one after another, else the longest group's
+    ticks = sum(p[9] for p in parts) if jobs == 1 else max(p[9] for p in parts)
     return (name, len(specs), wall, wall / len(specs), moves, moves / wall, gflop / wall,
-            gflop * 1e9 / wall / peak)
+            gflop * 1e9 / wall / peak, 1e3 * wall / ticks, ticks)
 
 
 def _print(rows, header=True):
     if header:
-        print(f"{'benchmark':<14}{'runs':>6}{'wall s':>10}{'s/run':>9}{'moves':>11}"
-              f"{'moves/s':>10}{'GFLOP/s':>9}{'of peak':>9}")
-    for n, r, wall, spr, mv, mps, gf, frac in rows:
-        print(f"{n:<14}{r:>6}{wall:>10.1f}{spr:>9.1f}{mv:>11}{mps:>10.0f}{gf:>9.1f}"
-              f"{frac:>9.1%}", flush=True)
+        print(f"{'benchmark':<17}{'runs':>6}{'wall s':>10}{'s/run':>9}{'moves':>11}"
+              f"{'moves/s':>10}{'ms/tick':>9}{'GFLOP/s':>9}{'of peak':>9}", flush=True)
+    for n, r, wall, spr, mv, mps, gf, frac, mspt, _ticks in rows:
+        print(f"{n:<17}{r:>6}{wall:>10.1f}{spr:>9.1f}{mv:>11}{mps:>10.0f}{mspt:>9.3f}"
+              f"{gf:>9.1f}{frac:>9.1%}", flush=True)

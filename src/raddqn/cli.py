@@ -439,6 +439,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto")
     p.add_argument("--threads", type=_positive_int, default=None,
                    help="torch threads (default: all cores)")
+    p.add_argument("--jobs", type=_positive_int, default=1, metavar="N",
+                   help="(c) only: train its groups (cases with 2 and with 3 sources) in N "
+                   "processes at once (default 1: one after another)")
     p.add_argument("--case", default="release")
     _add_cases_flag(p)
     p.set_defaults(func=cmd_bench)
