@@ -2,7 +2,7 @@
 
 (a) one run, case ``release``, restricted exploration, vanilla sync, seed 3007;
 (b) 30 runs in one batch: the case x the 6 variants x the release's 5 seeds;
-(c) 240 runs in one batch: 8 cases x 6 variants x 5 seeds (for a GPU).
+(c) 240 runs: 8 cases x 6 variants x 5 seeds, one batch per source count (for a GPU).
 
 For each: wall time, seconds per run, moves per second, milliseconds per lockstep tick (a
 fresh batch ticks as often as its longest run moves), and the matrix-multiply work of the runs
