@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -681,3 +682,39 @@ def test_episodes_precedence_in_help(capsys):
         main(["train", "--help"])
     out = " ".join(capsys.readouterr().out.split())
     assert "wins over episodes from --hyper and --set episodes=" in out
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="needs a Linux pseudo-terminal")
+def test_progress_bar_on_a_terminal_ends_full(tmp_path):
+    """On a terminal (a pseudo-terminal 120 columns wide) train-batch shows a tqdm bar with
+    episodes done, the recent win rate and moves per second, and it ends at its total."""
+    import fcntl
+    import pty
+    import struct
+    import termios
+
+    pid, fd = pty.fork()
+    if pid == 0:  # the child: a terminal of 40 x 120 (a new pty has no size: tqdm draws nothing)
+        try:
+            fcntl.ioctl(0, termios.TIOCSWINSZ, struct.pack("HHHH", 40, 120, 0, 0))
+            os.chdir(tmp_path)
+            os.execve(sys.executable, [sys.executable, "-m", "raddqn.cli", "train-batch",
+                                       "--case", "case1", "--exploration", "vanilla",
+                                       "restricted", "--sync", "vanilla", "--seed", "1",
+                                       "--episodes", "20", "--out", "runs"], _env())
+        finally:
+            os._exit(99)
+    out = b""
+    while True:
+        try:
+            chunk = os.read(fd, 4096)
+        except OSError:  # the child has closed the terminal
+            break
+        if not chunk:
+            break
+        out += chunk
+    _, status = os.waitpid(pid, 0)
+    assert os.waitstatus_to_exitcode(status) == 0, out.decode(errors="replace")
+    frames = [f for f in out.decode().split("\r") if f.startswith("training:")]
+    assert frames and "40/40" in frames[-1]
+    assert re.search(r"moves_s=\d+", frames[-1]) and re.search(r"win=[\d.]+", frames[-1])

@@ -298,6 +298,16 @@ def test_a_run_does_not_depend_on_its_batch():
     assert alone.logs[:, 8:11].sum() > 0 and alone.logs[:, 7].sum() > 0
 
 
+def test_progress_callback_sees_every_finished_episode():
+    """The progress callback (the CLI's bar) is called every 256 ticks and once when the batch
+    ends, so its last view counts every episode (the bar used to stop short of its total)."""
+    seen = []
+    specs = [RunSpec("case1", "vanilla", "vanilla", 1), RunSpec("case1", "restricted", "vanilla", 2)]
+    train_runs(specs, Hyper(episodes=30),
+               progress=lambda tr: seen.append(sum(len(r.logs) for r in tr.results.values())))
+    assert len(seen) >= 2 and seen[-1] == 60 and seen[0] < 60
+
+
 def test_kill_and_resume_gives_identical_results(tmp_path):
     specs = [RunSpec("case2", "partial", "improvised", 11), RunSpec("case2", "vanilla", "vanilla", 12)]
     ref = train_runs(specs, SMALL)

@@ -250,14 +250,21 @@ def _progress(args, hyper, n_runs):
 
     bar = tqdm(total=hyper.episodes * n_runs, unit="ep", desc="training", file=sys.stderr)
     t0 = time.perf_counter()
+    last = {"win": "-"}
+    start: list[int] = []  # moves already made at the first call (a resumed run has some)
 
     def update(tr):
         done = sum(len(r.logs) for r in tr.results.values())
-        done += int(tr.ep[tr.real].sum()) if tr.R else 0
+        moves = sum(r.moves for r in tr.results.values())
+        if tr.R:  # the runs still training: finished episodes, the current one, recent wins
+            real = tr.real
+            done += int(tr.ep[real].sum())
+            moves += int((tr.steps_total + tr.env.moves)[real].sum())
+            last["win"] = f"{tr.win_hist[real].float().mean().item():.2f}"
         bar.update(done - bar.n)
-        moves = tr.tick_no * max(tr.R, 1)
-        recent = tr.win_hist.float().mean().item() if tr.R else float("nan")
-        bar.set_postfix(win=f"{recent:.2f}", moves_s=f"{moves / (time.perf_counter() - t0):.0f}")
+        start.extend([] if start else [moves])
+        rate = (moves - start[0]) / (time.perf_counter() - t0)
+        bar.set_postfix(**last, moves_s=f"{rate:.0f}")
 
     update.close = bar.close
     return update

@@ -895,6 +895,8 @@ def train_runs(
                             **(meta or {})})
             if progress is not None and tr.tick_no % 256 == 0:
                 progress(tr)
+        if progress is not None:  # the batch's last state too (a progress bar ends full)
+            progress(tr)
         for run, i in enumerate(members):
             out[i] = tr.results[run]
     return [out[i] for i in range(len(specs))]
