@@ -7,7 +7,8 @@ asserts there, and measures what the GPU rows of the README need:
 
 1. reproducible: the same run trained twice gives identical logs, move codes and weights;
 2. independent of its batch: a run trained alone and inside a batch of four (other cases,
-   explorations, syncs, seeds) gives identical results, and so does another member;
+   explorations, syncs, seeds) gives identical results, and so does another member; and
+   inside a batch of 30 (on a GPU, kernels may be chosen by the batch's size);
 3. learning: case1 with restricted exploration, 400 episodes, four seeds in one batch: late
    win rate above 0.8 and every greedy path reaches E; with learning rate 0 it does not
    (the margin of ``tests/test_train.py::test_learning_check_case1_restricted``);
@@ -28,7 +29,7 @@ import time
 import numpy as np
 import torch
 
-from raddqn.train import Hyper, RunSpec, greedy_path, train_runs
+from raddqn.train import EXPLORATIONS, SYNCS, Hyper, RunSpec, greedy_path, train_runs
 
 
 def _diff(a, b) -> str:
@@ -57,6 +58,7 @@ def main(argv=None) -> int:
     p.add_argument("--device", default="cuda", help="torch device (default cuda)")
     p.add_argument("--episodes", type=int, default=60, help="episodes of checks 1 and 2")
     p.add_argument("--learn-episodes", type=int, default=400, help="episodes of check 3")
+    p.add_argument("--big-batch", type=int, default=30, help="size of the larger batch check")
     p.add_argument("--tick-episodes", type=int, default=5, help="episodes of check 4")
     p.add_argument("--sizes", type=int, nargs="+", default=[1, 30, 240],
                    help="batch sizes of check 4")
@@ -81,6 +83,13 @@ def main(argv=None) -> int:
     batch = train_runs([others[0], target, others[1], others[2]], h, device=dev)
     d = _diff(alone, batch[1]) or _diff(batch[0], train_runs([others[0]], h, device=dev)[0])
     ok &= check("alone = in a batch of 4", not d, d or "identical (two members checked)")
+    # a larger batch: kernels (GEMM split-K, reductions) may be chosen by the batch's size
+    n = a.big_batch
+    crowd = [RunSpec(("case1", "case2")[i % 2], EXPLORATIONS[i % 3], SYNCS[i // 2 % 2], 100 + i)
+             for i in range(n - 1)]
+    big = train_runs(crowd[: n // 2] + [target] + crowd[n // 2:], h, device=dev)
+    d = _diff(alone, big[n // 2])
+    ok &= check(f"alone = in a batch of {n}", not d, d or "identical")
     used = alone.logs[:, 8:11].sum() > 0 and alone.logs[:, 7].sum() > 0
     ok &= check("rules ran", used, "target updates and converted moves happened" if used
                 else "no target update or no converted move: the check is void")
@@ -102,8 +111,7 @@ def main(argv=None) -> int:
 
     hs = Hyper(episodes=a.tick_episodes)
     seeds = (3007, 2111, 2010, 412, 1802)
-    variants = [(e, s) for e in ("vanilla", "restricted", "partial")
-                for s in ("vanilla", "improvised")]
+    variants = [(e, s) for e in EXPLORATIONS for s in SYNCS]
     grid = [RunSpec("release", e, s, seed + 10_000 * k) for k in range(8) for seed in seeds
             for e, s in variants]
     for n in a.sizes:

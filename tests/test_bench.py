@@ -40,7 +40,7 @@ def test_cuda_check_script_runs_its_checks_on_cpu(tmp_path):
     """The GPU session's script, on the CPU: the reproducibility and batch checks pass, the
     learning check fails when there is too little training to learn (it can fail), and the
     tick timings are printed for each batch size."""
-    argv = ["x", "--device", "cpu", "--episodes", "30", "--learn-episodes", "2",
+    argv = ["x", "--device", "cpu", "--episodes", "30", "--big-batch", "6", "--learn-episodes", "2",
             "--tick-episodes", "1", "--sizes", "1", "3"]
     r = _python(f"import runpy; sys.argv = {argv!r}; "
                 f"runpy.run_path({str(ROOT / 'benchmarks' / 'cuda_check.py')!r}, "
@@ -49,6 +49,7 @@ def test_cuda_check_script_runs_its_checks_on_cpu(tmp_path):
     out = r.stdout
     assert "PASS  same seed twice: identical" in out
     assert "PASS  alone = in a batch of 4: identical" in out
+    assert "PASS  alone = in a batch of 6: identical" in out
     assert re.search(r"FAIL  learning: learned [\d.]+ / [0-4] of 4", out)
     for n in (1, 3):
         assert re.search(rf"^\s+{n} runs: \d+ ticks, [\d.]+ ms per tick", out, re.M)
