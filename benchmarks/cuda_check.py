@@ -48,6 +48,13 @@ def _diff(a, b) -> str:
     return ""
 
 
+def _positive(text: str) -> int:
+    n = int(text)
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {n}")
+    return n
+
+
 def check(name: str, ok: bool, detail: str) -> bool:
     print(f"{'PASS' if ok else 'FAIL'}  {name}: {detail}", flush=True)
     return ok
@@ -56,11 +63,11 @@ def check(name: str, ok: bool, detail: str) -> bool:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--device", default="cuda", help="torch device (default cuda)")
-    p.add_argument("--episodes", type=int, default=60, help="episodes of checks 1 and 2")
-    p.add_argument("--learn-episodes", type=int, default=400, help="episodes of check 3")
-    p.add_argument("--big-batch", type=int, default=30, help="size of the larger batch check")
-    p.add_argument("--tick-episodes", type=int, default=5, help="episodes of check 4")
-    p.add_argument("--sizes", type=int, nargs="+", default=[1, 30, 240],
+    p.add_argument("--episodes", type=_positive, default=60, help="episodes of checks 1 and 2")
+    p.add_argument("--learn-episodes", type=_positive, default=400, help="episodes of check 3")
+    p.add_argument("--big-batch", type=_positive, default=30, help="size of the larger batch check")
+    p.add_argument("--tick-episodes", type=_positive, default=5, help="episodes of check 4")
+    p.add_argument("--sizes", type=_positive, nargs="+", default=[1, 30, 240],
                    help="batch sizes of check 4")
     a = p.parse_args(argv)
     dev = a.device
@@ -105,14 +112,15 @@ def main(argv=None) -> int:
         scores[lr] = (wins, reach)
         print(f"      lr {lr:g}: late win rate {wins:.2f}, {reach} of 4 greedy paths reach E "
               f"({time.perf_counter() - t:.1f} s)", flush=True)
-    (lw, lr_), (fw, fr) = scores[1e-3], scores[0.0]
-    learned = lw > 0.8 and lr_ == 4 and fr <= 2 and fw < lw - 0.3
-    ok &= check("learning", learned, f"learned {lw:.2f} / {lr_} of 4, frozen {fw:.2f} / {fr} of 4")
+    (lw, lreach), (fw, freach) = scores[1e-3], scores[0.0]
+    learned = lw > 0.8 and lreach == 4 and freach <= 2 and fw < lw - 0.3
+    ok &= check("learning", learned,
+                f"learned {lw:.2f} / {lreach} of 4, frozen {fw:.2f} / {freach} of 4")
 
     hs = Hyper(episodes=a.tick_episodes)
     seeds = (3007, 2111, 2010, 412, 1802)
     variants = [(e, s) for e in EXPLORATIONS for s in SYNCS]
-    grid = [RunSpec("release", e, s, seed + 10_000 * k) for k in range(8) for seed in seeds
+    grid = [RunSpec("release", e, s, seed + 10_000 * k) for k in range(-(-max(a.sizes) // 30)) for seed in seeds
             for e, s in variants]
     for n in a.sizes:
         if dev.startswith("cuda"):

@@ -15,7 +15,7 @@ except PackageNotFoundError:  # pragma: no cover - running from a source tree
 
 try:
     import gymnasium
-except ImportError:  # pragma: no cover - exercised in a subprocess by tests/test_train.py
+except ImportError:  # pragma: no cover - exercised in a subprocess by tests/test_bench.py
     gymnasium = None
 
 if gymnasium is not None and "RadGrid-v0" not in gymnasium.registry:

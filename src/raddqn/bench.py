@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import platform
 import time
+from typing import NamedTuple
 
 import torch
 
@@ -55,7 +56,20 @@ def matmul_flops(moves: int, obs_dim: int, h: Hyper) -> float:
     return moves * fwd + learning * h.batch_size * (2 * fwd + bwd)
 
 
-def _row(name, specs, h, device, cases_path, peak):
+class Row(NamedTuple):
+    name: str
+    runs: int
+    wall: float  #: s
+    per_run: float  #: s
+    moves: int
+    moves_s: float
+    gflop_s: float
+    of_peak: float
+    ms_tick: float
+    ticks: int  #: on the critical path
+
+
+def _row(name, specs, h, device, cases_path, peak) -> Row:
     _sync(device)
     t = time.perf_counter()
     res = train_runs(specs, h, cases_path, device)
@@ -65,8 +79,8 @@ def _row(name, specs, h, device, cases_path, peak):
     d_in = (res[0].case.n_sources + 2) * res[0].case.grid_size ** 2
     flops = sum(matmul_flops(r.moves, d_in, h) for r in res)
     ticks = max(r.moves for r in res)
-    return (name, len(specs), wall, wall / len(specs), moves, moves / wall,
-            flops / wall / 1e9, flops / wall / peak, 1e3 * wall / ticks, ticks)
+    return Row(name, len(specs), wall, wall / len(specs), moves, moves / wall,
+               flops / wall / 1e9, flops / wall / peak, 1e3 * wall / ticks, ticks)
 
 
 def main(args) -> int:
@@ -145,18 +159,19 @@ def _grouped_row(name, specs, h, device, cases_path, peak, jobs=1):
                 parts.append(f.result())
                 _print(parts[-1:], header=False)
     wall = time.perf_counter() - t
-    moves = sum(p[4] for p in parts)
-    gflop = sum(p[6] * p[2] for p in parts)
+    moves = sum(p.moves for p in parts)
+    gflop = sum(p.gflop_s * p.wall for p in parts)
     # ticks on the critical path: all of them one after another, else the longest group's
-    ticks = sum(p[9] for p in parts) if jobs == 1 else max(p[9] for p in parts)
-    return (name, len(specs), wall, wall / len(specs), moves, moves / wall, gflop / wall,
-            gflop * 1e9 / wall / peak, 1e3 * wall / ticks, ticks)
+    ticks = sum(p.ticks for p in parts) if jobs == 1 else max(p.ticks for p in parts)
+    return Row(name, len(specs), wall, wall / len(specs), moves, moves / wall, gflop / wall,
+               gflop * 1e9 / wall / peak, 1e3 * wall / ticks, ticks)
 
 
 def _print(rows, header=True):
     if header:
         print(f"{'benchmark':<17}{'runs':>6}{'wall s':>10}{'s/run':>9}{'moves':>11}"
               f"{'moves/s':>10}{'ms/tick':>9}{'GFLOP/s':>9}{'of peak':>9}", flush=True)
-    for n, r, wall, spr, mv, mps, gf, frac, mspt, _ticks in rows:
-        print(f"{n:<17}{r:>6}{wall:>10.1f}{spr:>9.1f}{mv:>11}{mps:>10.0f}{mspt:>9.3f}"
-              f"{gf:>9.1f}{frac:>9.1%}", flush=True)
+    for r in rows:
+        print(f"{r.name:<17}{r.runs:>6}{r.wall:>10.1f}{r.per_run:>9.1f}{r.moves:>11}"
+              f"{r.moves_s:>10.0f}{r.ms_tick:>9.3f}{r.gflop_s:>9.1f}{r.of_peak:>9.1%}",
+              flush=True)

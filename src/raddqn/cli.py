@@ -262,7 +262,8 @@ def _progress(args, hyper, n_runs):
             moves += int((tr.steps_total + tr.env.moves)[real].sum())
             last["win"] = f"{tr.win_hist[real].float().mean().item():.2f}"
         bar.update(done - bar.n)
-        start.extend([] if start else [moves])
+        if not start:
+            start.append(moves)
         rate = (moves - start[0]) / (time.perf_counter() - t0)
         bar.set_postfix(**last, moves_s=f"{rate:.0f}")
 

@@ -587,14 +587,14 @@ class Trainer:
 
     def _sync(self) -> None:
         h = self.h
-        if self.any_improv and h.compound_sf:
-            regular, fast, slow, self.sf = sync_decision(
-                self.unsynced, self.improv, self.ep, self.wins, self.rwf, self.rwf_new_max,
-                self.win_steps, self.steps_hist, self.steps_total, self.sf, h)
-            upd = regular | fast | slow
-        elif self.any_improv:
-            regular, fast, slow = sync_now(self.unsynced, self.improv, self.sync_F,
-                                           self.fast_ok, self.slow_ok, h)
+        if self.any_improv:
+            if h.compound_sf:  # S_f compounds per call: the whole rule, every move
+                regular, fast, slow, self.sf = sync_decision(
+                    self.unsynced, self.improv, self.ep, self.wins, self.rwf, self.rwf_new_max,
+                    self.win_steps, self.steps_hist, self.steps_total, self.sf, h)
+            else:  # the gates of the last episode end (:meth:`_gates`)
+                regular, fast, slow = sync_now(self.unsynced, self.improv, self.sync_F,
+                                               self.fast_ok, self.slow_ok, h)
             upd = regular | fast | slow
         else:
             regular = upd = self.unsynced % h.sync_every == 0
