@@ -3,7 +3,7 @@
     PYTHONPATH=src python3 benchmarks/cuda_check.py [--device cuda] [--episodes 60]
 
 The test suite runs on CPU machines only, so this script repeats on the device what the suite
-asserts there, and measures what the GPU rows of the README need:
+asserts there, and measures what the GPU rows of ``docs/benchmark.md`` need:
 
 1. reproducible: the same run trained twice gives identical logs, move codes and weights;
 2. independent of its batch: a run trained alone and inside a batch of four (other cases,
@@ -29,7 +29,11 @@ import time
 import numpy as np
 import torch
 
-from raddqn.train import EXPLORATIONS, SYNCS, Hyper, RunSpec, greedy_path, train_runs
+from raddqn.greedy import greedy_path
+from raddqn.hyper import EXPLORATIONS, LOG_COLUMN, RELEASE_SEEDS, SYNCS, Hyper, RunSpec
+from raddqn.runner import train_runs
+
+SYNC_COLUMNS = [LOG_COLUMN[k] for k in ("sync_fast", "sync_slow", "sync_regular")]
 
 
 def _diff(a, b) -> str:
@@ -97,7 +101,8 @@ def main(argv=None) -> int:
     big = train_runs(crowd[: n // 2] + [target] + crowd[n // 2:], h, device=dev)
     d = _diff(alone, big[n // 2])
     ok &= check(f"alone = in a batch of {n}", not d, d or "identical")
-    used = alone.logs[:, 8:11].sum() > 0 and alone.logs[:, 7].sum() > 0
+    used = (alone.logs[:, SYNC_COLUMNS].sum() > 0
+            and alone.logs[:, LOG_COLUMN["n_converted"]].sum() > 0)
     ok &= check("rules ran", used, "target updates and converted moves happened" if used
                 else "no target update or no converted move: the check is void")
 
@@ -107,7 +112,7 @@ def main(argv=None) -> int:
         hl = Hyper(episodes=a.learn_episodes, lr=lr)
         t = time.perf_counter()
         res = train_runs(specs, hl, device=dev)
-        wins = float(np.mean([r.logs[-100:, 1].mean() for r in res]))
+        wins = float(np.mean([r.logs[-100:, LOG_COLUMN["win"]].mean() for r in res]))
         reach = sum(greedy_path(r.params, r.case, hl)[2] for r in res)
         scores[lr] = (wins, reach)
         print(f"      lr {lr:g}: late win rate {wins:.2f}, {reach} of 4 greedy paths reach E "
@@ -118,7 +123,7 @@ def main(argv=None) -> int:
                 f"learned {lw:.2f} / {lreach} of 4, frozen {fw:.2f} / {freach} of 4")
 
     hs = Hyper(episodes=a.tick_episodes)
-    seeds = (3007, 2111, 2010, 412, 1802)
+    seeds = RELEASE_SEEDS
     variants = [(e, s) for e in EXPLORATIONS for s in SYNCS]
     grid = [RunSpec("release", e, s, seed + 10_000 * k) for k in range(-(-max(a.sizes) // 30)) for seed in seeds
             for e, s in variants]

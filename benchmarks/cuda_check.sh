@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The GPU rows of issue 3 in one device call (see README, "Benchmark"): from the repository
+# The GPU rows of issue 3 in one device call (see docs/benchmark.md, "On a GPU"): from the repository
 # root of a machine with a CUDA build of torch, NumPy, PyYAML and tqdm (the device image has
 # them; the package need not be installed), with the `run` tool:
 #     command: bash benchmarks/cuda_check.sh     timeout_s: 590

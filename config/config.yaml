@@ -1,18 +1,28 @@
 # Configuration of the RadDQN study workflow (validated against config/schema.yaml before any
-# job runs). `snakemake --cores 2 all` trains every case x exploration x sync x seed below and
-# builds Table II, the paper comparison and the figures from them.
+# job runs). `snakemake --cores 2 all` trains every case x exploration x sync x seed and builds
+# Table II, the paper comparison and the figures from them. config/README.md lists every key.
+#
+# The study's design has one home, the raddqn package (raddqn.study, raddqn.hyper), and this
+# file sets only what is the workflow's own. Every key below may also be set here or with
+# --config (e.g. `--config episodes=300 'seeds=[1, 2]'`); when left out it is the paper's:
+#   cases            the paper's eight: case1-case5 (Cases I-V) and v1-v3 (V1-V3)
+#   explorations     vanilla, restricted, partial (Algorithm 1)
+#   syncs            vanilla, improvised (Algorithm 2)
+#   seeds            the release's five seeds
+#   episodes         Table I's "number of epoch"
+#   checkpoint_every episodes between checkpoints (a killed job resumes from the last)
+#   window           moving-average window (episodes) of every curve and convergence test
+#   table2_cases     Table II's rows, Cases I-V
+#   dnc              {last_episodes, min_win_rate}: a run "did not converge" when its win rate
+#                    over its last episodes is below the rate or its greedy path misses E
+#   bootstrap        {resamples, confidence, seed} of Table II's confidence intervals
+#   paper_tolerance  paper_check: |ours - paper| allowed per Table II cell
+#   figure_variant   the variant that single-variant figures show
 
 cases_file: config/cases.yaml   # the scenario catalogue
 results: results                # root of everything the workflow writes
 
-# The study grid: every combination is one run, results/runs/{case}/{exploration}-{sync}/seed{seed}.
-cases: [case1, case2, case3, case4, case5, v1, v2, v3]
-explorations: [vanilla, restricted, partial]
-syncs: [vanilla, improvised]
-seeds: [3007, 2111, 2010, 412, 1802]   # the release's five seeds
-episodes: 5000                          # Table I "number of epoch"
-
-# Hyperparameters: fields of raddqn.train.Hyper; anything not given keeps its default, which
+# Hyperparameters: fields of raddqn.hyper.Hyper; anything not given keeps its default, which
 # is the paper's Table I and the release's behaviour (lr 0.001, gamma 0.9, minibatch 30,
 # replay 2000, S_f 600, ...). Example of the paper's readings:
 #   hyper: {peek_test: paper, compound_sf: true, reward_mode: paper}
@@ -29,25 +39,9 @@ case_hyper: {}
 grouping: case
 device: auto          # auto (CUDA when present), cpu or cuda
 threads: 1            # torch threads per training job; --cores 2 then runs two jobs at once
-checkpoint_every: 500 # episodes between checkpoints (a killed job resumes from the last)
 
-# Statistics and tables.
-window: 100               # moving-average window (episodes) of every curve and convergence test
-table2_cases: [case1, case2, case3, case4, case5]
-dnc:                      # a run "did not converge" when ...
-  last_episodes: 500      # ... its win rate over its last this-many episodes
-  min_win_rate: 0.5       # ... is below this, or its final greedy path misses the exit;
-                          # a cell is DNC when more than half of its seeds did not converge
-bootstrap:
-  resamples: 10000
-  confidence: 0.95
-  seed: 0
-
-# Figures: where they go, and the variant that single-variant figures show.
+# Figures: where they go.
 figures_dir: paper_figures
-figure_variant: restricted-vanilla
 
 # The tolerance check against committed reference values (see profiles/quick).
 reference: config/reference/quick.csv
-# paper_check: our Table II against the paper's, |ours - paper| <= this (reward per step).
-paper_tolerance: 0.15

@@ -1,4 +1,8 @@
 # Shared helpers: config checks, the run grid, run directories and the training groups.
+#
+# The workflow runs in the environment that holds the raddqn package (the README's set-up line
+# installs both); every default of the study comes from the package (raddqn.study), so that no
+# value is typed twice.
 
 import json
 import sys
@@ -6,6 +10,14 @@ from pathlib import Path
 
 import yaml
 from snakemake.utils import validate
+
+try:
+    from raddqn.cases import get_case
+    from raddqn.hyper import Hyper
+    from raddqn.study import workflow_defaults
+except ImportError as e:
+    sys.exit(f"config error: the workflow needs the raddqn package importable ({e}); "
+             "install it with `pip install -e .` in the environment that runs snakemake")
 
 
 def _config_error(field, reason):
@@ -40,6 +52,13 @@ def _typed(v):
 for _k in ("seeds", "hyper", "case_hyper"):
     if isinstance(config.get(_k), (list, dict)):
         config[_k] = _typed(config[_k])
+# the study's keys that the config file leaves out take the package's defaults (a mapping such
+# as dnc may also be given in part)
+for _k, _v in workflow_defaults().items():
+    if _k not in config:
+        config[_k] = _v
+    elif isinstance(_v, dict) and isinstance(config[_k], dict):
+        config[_k] = {**_v, **config[_k]}
 try:
     validate(config, "../config/schema.yaml")
 except Exception as e:  # snakemake.exceptions.WorkflowError wrapping a jsonschema error
@@ -54,7 +73,6 @@ SYNCS = list(config["syncs"])
 SEEDS = list(config["seeds"])
 VARIANTS = [f"{e}-{s}" for e in EXPLORATIONS for s in SYNCS]
 TABLE_CASES = list(config["table2_cases"])
-TABLE_I_EPISODES = 5000  # raddqn.train.Hyper().episodes
 RUN_FILES = ["run.json", "episodes.csv", "trajectories.npz", "visits.npz", "greedy.json",
              "model.pt"]
 
@@ -81,40 +99,41 @@ def case_hyper(case):
     return h
 
 
-try:  # the trainer's own rules, when the package is importable here (the default path)
-    from raddqn.train import Hyper
+def case_hyperparameters(case):
+    """The case's runs' raddqn.hyper.Hyper (checked below, before any job)."""
+    return Hyper.from_dict(case_hyper(case))
 
-    for _c in CASES:
+
+for _c in CASES:  # the trainer's own rules
+    try:
+        case_hyperparameters(_c)
+    except (TypeError, ValueError) as e:
+        _config_error("hyper" if _c not in config.get("case_hyper", {}) else
+                      f"case_hyper/{_c}", str(e))
+
+
+# runs already under ROOT must have been trained on the catalogue's layout: the catalogue is
+# not a rule input (that would retrain every case at any edit), so an edited case is caught
+# here, before any job, instead of being summarised with stale runs
+def _layout(d):
+    return (d.get("grid_size"), list(d.get("start") or []), list(d.get("exit") or []),
+            [(list(s["pos"]), float(s["strength"])) for s in d.get("sources") or []])
+
+
+for _c in CASES:
+    try:
+        _want = _layout(get_case(_c, config["cases_file"]).to_dict())
+    except ValueError as e:  # raddqn.cases.CaseError: already "file: case 'id': field: why"
+        sys.exit(f"config error: {e}")
+    for _p in sorted(Path(ROOT, "runs", _c).glob("*/seed*/run.json")):
         try:
-            Hyper.from_dict(case_hyper(_c))
-        except (TypeError, ValueError) as e:
-            _config_error("hyper" if _c not in config.get("case_hyper", {}) else
-                          f"case_hyper/{_c}", str(e))
-    from raddqn.cases import get_case
-
-    # runs already under ROOT must have been trained on the catalogue's layout: the catalogue is
-    # not a rule input (that would retrain every case at any edit), so an edited case is caught
-    # here, before any job, instead of being summarised with stale runs
-    def _layout(d):
-        return (d.get("grid_size"), list(d.get("start") or []), list(d.get("exit") or []),
-                [(list(s["pos"]), float(s["strength"])) for s in d.get("sources") or []])
-
-    for _c in CASES:
-        try:
-            _want = _layout(get_case(_c, config["cases_file"]).to_dict())
-        except ValueError as e:  # raddqn.cases.CaseError: already "file: case 'id': field: why"
-            sys.exit(f"config error: {e}")
-        for _p in sorted(Path(ROOT, "runs", _c).glob("*/seed*/run.json")):
-            try:
-                _got = _layout(json.loads(_p.read_text()).get("case") or {})
-            except (OSError, ValueError, KeyError, TypeError):
-                continue  # an unreadable run.json is the trainer's to rewrite
-            if _got != _want:
-                _config_error("cases_file", f"case {_c!r} in {config['cases_file']} is not the "
-                              f"layout {_p} was trained on: move or delete {ROOT}/runs/{_c} "
-                              "to train the new layout")
-except ImportError:
-    pass
+            _got = _layout(json.loads(_p.read_text()).get("case") or {})
+        except (OSError, ValueError, KeyError, TypeError):
+            continue  # an unreadable run.json is the trainer's to rewrite
+        if _got != _want:
+            _config_error("cases_file", f"case {_c!r} in {config['cases_file']} is not the "
+                          f"layout {_p} was trained on: move or delete {ROOT}/runs/{_c} "
+                          "to train the new layout")
 
 
 def run_dir(case, variant, seed):
@@ -135,7 +154,7 @@ def set_flags(case):
     # the episode count goes to the shell's --episodes; repeated here when it is not Table I's,
     # so that changing it reruns the training jobs (Snakemake's params trigger) while the
     # default's jobs, shell and params stay as they were
-    if h["episodes"] == TABLE_I_EPISODES:
+    if h["episodes"] == Hyper.episodes:
         h.pop("episodes")
     return " ".join(f"--set {k}={json.dumps(v, separators=(',', ':'))!r}"
                     for k, v in sorted(h.items()))
@@ -147,4 +166,5 @@ ALL_TARGETS = [
     f"{ROOT}/table2.md",
     f"{ROOT}/paper_comparison.md",
     f"{ROOT}/report/fidelity.csv",
+    f"{ROOT}/report/config.yaml",
 ]

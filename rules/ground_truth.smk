@@ -16,9 +16,8 @@ rule ground_truth:
         "../envs/raddqn.yaml"
     params:
         cases=config["cases_file"],
-        reward=lambda wc: "--reward-mode {} --n {}".format(
-            case_hyper(wc.case).get("reward_mode", "release"),
-            case_hyper(wc.case).get("reward_n", 1.0)),
+        reward=lambda wc: "--reward-mode {0.reward_mode} --n {0.reward_n}".format(
+            case_hyperparameters(wc.case)),
     shell:
         "raddqn ground-truth {wildcards.case} --json --cases {params.cases} {params.reward} "
         "> {output} 2> {log}"

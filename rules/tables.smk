@@ -1,4 +1,5 @@
-# Tables: Table II with statistics over seeds, the paper comparison, and the fidelity table.
+# Tables: Table II with statistics over seeds, the paper comparison, the fidelity table and the
+# effective configuration (both for the report).
 
 
 rule table2:
@@ -60,12 +61,10 @@ rule paper_comparison:
 
 rule fidelity_table:
     input:
-        "README.md",
+        "config/paper/fidelity.csv",
     output:
         report(f"{ROOT}/report/fidelity.csv", caption="../report/fidelity.rst",
                category="Configuration"),
-        config=report(f"{ROOT}/report/config.yaml", caption="../report/config.rst",
-                      category="Configuration"),
     log:
         f"{ROOT}/logs/tables/fidelity.log",
     threads: 1
@@ -73,16 +72,27 @@ rule fidelity_table:
         cpus=1,
         mem_mb=500,
         runtime=2,
-    localrule: True
-    run:
-        import csv
+    conda:
+        "../envs/raddqn.yaml"
+    shell:
+        "raddqn fidelity --table {input} --format csv --out {output} > {log} 2>&1"
 
-        lines = open(input[0], encoding="utf-8").read().split("## Fidelity", 1)[1].splitlines()
-        rows = [[c.strip() for c in ln.strip().strip("|").split("|")]
-                for ln in lines if ln.startswith("|") and not ln.startswith("|---")]
-        with open(output[0], "w", newline="", encoding="utf-8") as f:
-            csv.writer(f).writerows(rows)
-        with open(output.config, "w", encoding="utf-8") as f:
-            yaml.safe_dump(dict(config), f, sort_keys=False)
-        with open(log[0], "w") as f:
-            f.write(f"{len(rows) - 1} fidelity rows\n")
+
+rule effective_config:
+    output:
+        report(f"{ROOT}/report/config.yaml", caption="../report/config.rst",
+               category="Configuration"),
+    log:
+        f"{ROOT}/logs/tables/config.log",
+    threads: 1
+    resources:
+        cpus=1,
+        mem_mb=500,
+        runtime=2,
+    conda:
+        "../envs/raddqn.yaml"
+    params:
+        # the configuration with the package's defaults filled in (rules/common.smk)
+        text=yaml.safe_dump(dict(config), sort_keys=False),
+    shell:
+        "printf '%s' {params.text:q} > {output} 2> {log}"

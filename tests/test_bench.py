@@ -63,7 +63,7 @@ def test_grouped_benchmark_same_work_one_after_another_or_in_parallel():
     import io
 
     from raddqn.bench import _grouped_row
-    from raddqn.train import Hyper, RunSpec
+    from raddqn.hyper import Hyper, RunSpec
 
     specs = [RunSpec("case1", "vanilla", "vanilla", 1), RunSpec("release", "partial", "vanilla", 2),
              RunSpec("case2", "restricted", "improvised", 3)]

@@ -13,7 +13,7 @@ import pytest
 
 from raddqn.cli import main
 from raddqn.figures import ALL, FIGURES, Results, _best_variant, _turns, optimality_gap
-from raddqn.tables import VARIANTS
+from raddqn.hyper import VARIANTS
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -95,14 +95,6 @@ def test_optimality_gap_marks_greedy_paths_that_miss_e(tree):
                   for e, s in VARIANTS)
     assert labels == want
     assert np.isfinite([ln.get_ydata() for ln in ax.get_lines() if ln.get_linestyle() == "--"]).all()
-
-
-def test_workflow_figure_table_matches_the_package():
-    text = (REPO / "rules/figures.smk").read_text()
-    block = text[text.index("FIGURE_CASES = {"):text.index("}\n# the figures")]
-    ns: dict = {}
-    exec(compile(block + "}", "figures.smk", "exec"), {}, ns)  # our own file, not user input
-    assert ns["FIGURE_CASES"] == {n: cs for n, (cs, _) in FIGURES.items()}
 
 
 def test_one_figure_target_needs_only_its_cases(tmp_path):

@@ -2,7 +2,8 @@ import pandas as pd
 import pytest
 
 from raddqn.compare import paper_check
-from raddqn.tables import VARIANT_LABELS, VARIANTS, read_paper_table, table2, to_latex, to_markdown
+from raddqn.hyper import VARIANTS, variant_label
+from raddqn.tables import read_paper_table, table2, to_latex, to_markdown
 
 
 def _runs(values, dnc=None):
@@ -22,7 +23,7 @@ VALUES = {v: [0.1 * k, 0.1 * k + 0.02, 0.1 * k + 0.04] for k, v in enumerate(VAR
 def test_table2_cells_are_seed_statistics_and_dnc_needs_a_majority():
     runs = _runs(VALUES, dnc={("restricted", "vanilla"): 2, ("restricted", "improvised"): 1})
     t = table2(runs, "mean_reward_per_step", ["case1"], 0.95, 2000, 0)
-    assert list(zip(t["exploration"], t["sync"], strict=True)) == VARIANTS
+    assert list(zip(t["exploration"], t["sync"], strict=True)) == list(VARIANTS)
     r = t.iloc[1]
     assert r["mean"] == pytest.approx(0.12) and r["n_seeds"] == 3
     assert r["ci_low"] <= r["mean"] <= r["ci_high"]
@@ -85,7 +86,7 @@ def test_comparison_has_no_best_variant_when_all_dnc_and_uses_only_paths_reachin
     assert "ours none (all DNC) (differ)" in text
     # tied best variants (the paper's six equal values) are listed in Table II's order, so the
     # text does not change with Python's string hashing from one process to the next
-    tied = ", ".join(VARIANT_LABELS[v][0] for v in VARIANTS)
+    tied = ", ".join(variant_label(v) for v in VARIANTS)
     assert f"best variant: paper {tied}, ours none" in text
     row = next(ln for ln in text.splitlines() if ln.startswith("| Case I | 9 |"))
     # best variant over the seed-0 paths only: restricted-improvised, 2 x 0.5 = 1.0 -> 0.50

@@ -15,16 +15,21 @@ threads / N torch threads).
 
 from __future__ import annotations
 
+import multiprocessing
 import platform
 import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import NamedTuple
 
 import torch
 
-from .train import EXPLORATIONS, SYNCS, Hyper, RunSpec, train_runs
+from .cases import get_case
+from .cli_common import UsageError, add_cases_flag, positive_int, resolve_device
+from .hyper import RELEASE_SEEDS, VARIANTS, Hyper, RunSpec
+from .runner import train_runs
+from .study import PAPER_CASES
 
-SEEDS = (3007, 2111, 2010, 412, 1802)
-PAPER_CASES = ("case1", "case2", "case3", "case4", "case5", "v1", "v2", "v3")
+__all__ = ["add_bench_command", "main", "matmul_flops", "peak_gemm_flops"]
 
 
 def peak_gemm_flops(device: str, n: int = 2048, reps: int = 10) -> float:
@@ -83,26 +88,41 @@ def _row(name, specs, h, device, cases_path, peak) -> Row:
                flops / wall / 1e9, flops / wall / peak, 1e3 * wall / ticks, ticks)
 
 
-def main(args) -> int:
-    from .cases import get_case
-    from .cli import UsageError, _device
+def add_bench_command(sub) -> None:
+    """The ``raddqn bench`` subcommand."""
+    p = sub.add_parser("bench", help="training speed benchmark (prints a table)")
+    p.add_argument("--episodes", type=positive_int, default=Hyper.episodes,
+                   help=f"episodes per run (default Table I's {Hyper.episodes})")
+    p.add_argument("--which", nargs="+", choices=("a", "b", "c"), default=["a", "b"],
+                   help=f"a: one run; b: {len(VARIANTS) * len(RELEASE_SEEDS)} runs (6 variants "
+                   f"x 5 seeds); c: {len(PAPER_CASES) * len(VARIANTS) * len(RELEASE_SEEDS)} runs")
+    p.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto")
+    p.add_argument("--threads", type=positive_int, default=None,
+                   help="torch threads (default: all cores)")
+    p.add_argument("--jobs", type=positive_int, default=1, metavar="N",
+                   help="(c) only: train its groups (cases with 2 and with 3 sources) in N "
+                   "processes at once (default 1: one after another)")
+    p.add_argument("--case", default="release")
+    add_cases_flag(p)
+    p.set_defaults(func=main)
 
+
+def main(args) -> int:
     # every check comes before anything is printed or measured
     try:
         h = Hyper(episodes=args.episodes)
     except (TypeError, ValueError) as e:
         raise UsageError(f"--episodes {args.episodes}: {e}") from None
-    device = _device(args.device)
-    variants = [(e, s) for e in EXPLORATIONS for s in SYNCS]
+    device = resolve_device(args.device)
     plans = []
     for w in args.which:
         if w == "a":
-            specs = [RunSpec(args.case, "restricted", "vanilla", 3007)]
+            specs = [RunSpec(args.case, "restricted", "vanilla", RELEASE_SEEDS[0])]
         elif w == "b":
-            specs = [RunSpec(args.case, e, s, seed) for e, s in variants for seed in SEEDS]
+            specs = [RunSpec(args.case, e, s, seed) for e, s in VARIANTS for seed in RELEASE_SEEDS]
         else:
-            specs = [RunSpec(c, e, s, seed) for c in PAPER_CASES for e, s in variants
-                     for seed in SEEDS]
+            specs = [RunSpec(c, e, s, seed) for c in PAPER_CASES for e, s in VARIANTS
+                     for seed in RELEASE_SEEDS]
         plans.append((w, specs))
     for c in dict.fromkeys(s.case for _, specs in plans for s in specs):
         get_case(c, args.cases)  # unknown cases fail before the table starts
@@ -134,11 +154,6 @@ def _group_row(name, specs, h, device, cases_path, peak, threads):
 
 
 def _grouped_row(name, specs, h, device, cases_path, peak, jobs=1):
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
-    from .cases import get_case
-
     groups: dict[tuple, list] = {}
     for s in specs:
         c = get_case(s.case, cases_path)

@@ -8,96 +8,39 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
+import time
 from pathlib import Path
 
+import torch
 import yaml
+from tqdm import tqdm
 
-from .cases import CaseError, _one_line, get_case, load_catalogue
-
-EXIT_USAGE = 2
-SEED_LIMIT = 2 ** 64  #: seeds are 0 <= seed < 2**64 (what torch.Generator.manual_seed takes)
-
-
-class UsageError(Exception):
-    """A bad command line or configuration value (printed as one line, exit 2)."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line instead of usage + message
-        # main() prefixes every message with "raddqn: "; name the subcommand, if any, once
-        cmd = self.prog.partition(" ")[2]
-        raise UsageError(f"{cmd + ': ' if cmd else ''}{message} (see {self.prog} --help)")
-
-
-def _positive_int(text: str) -> int:
-    """argparse type: an integer >= 1."""
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {v}")
-    return v
-
-
-def _seed_problem(v) -> str | None:
-    """Why ``v`` is not a usable seed, or None."""
-    if not isinstance(v, int) or isinstance(v, bool):
-        return f"expected an integer, got {v!r}"
-    if not 0 <= v < SEED_LIMIT:
-        return f"must lie in [0, 2**64), got {v}"
-    return None
-
-
-def _seed(text: str) -> int:
-    """argparse type: a seed, 0 <= seed < 2**64."""
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    problem = _seed_problem(v)
-    if problem:
-        raise argparse.ArgumentTypeError(problem)
-    return v
-
-
-def _yaml_problem(e: yaml.YAMLError) -> str:
-    """A one-line description of a YAML error (PyYAML's own text spans several lines)."""
-    mark = getattr(e, "problem_mark", None) or getattr(e, "context_mark", None)
-    if mark is not None:
-        where = f" at line {mark.line + 1}, column {mark.column + 1}"
-    elif getattr(e, "position", None) is not None:  # yaml.reader.ReaderError
-        where = f" at character {e.position + 1}"
-    else:
-        where = ""
-    problem = getattr(e, "problem", None) or getattr(e, "reason", None)
-    return f"not valid YAML{where}" + (f" ({_one_line(problem)})" if problem else "")
-
-
-def _read_yaml(path, what: str):
-    """The YAML document in ``path``; any problem is a one-line UsageError naming ``path``."""
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise UsageError(f"{path}: cannot read {what} ({e})") from None
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        raise UsageError(f"{path}: {what}: {_yaml_problem(e)}") from None
-    except RecursionError:
-        raise UsageError(f"{path}: {what}: nested too deeply") from None
-
-
-def _add_cases_flag(p):
-    p.add_argument("--cases", metavar="PATH", default=None,
-                   help="case catalogue YAML (default: config/cases.yaml of this repository)")
-
-
-def _reward_flags(p):
-    p.add_argument("--reward-mode", choices=("release", "paper"), default="release",
-                   help="release: n/d^2 pull to the exit (default); paper: eq. 2's n/d")
-    p.add_argument("--n", type=float, default=1.0, help="eq. 2's n (default 1)")
+from .bench import add_bench_command
+from .cases import CaseError, get_case, load_catalogue
+from .cli_common import (
+    EXIT_USAGE,
+    Parser,
+    UsageError,
+    add_cases_flag,
+    add_reward_flags,
+    one_line,
+    positive_int,
+    read_yaml,
+    resolve_device,
+    seed,
+    seed_problem,
+    yaml_problem,
+)
+from .cli_study import add_study_commands
+from .core import render_ascii
+from .ground_truth import ground_truth
+from .hyper import EXPLORATIONS, LOG_COLUMN, RELEASE_SEEDS, SYNCS, Hyper, RunSpec
+from .results import run_dir
+from .reward import RewardConfig, exposure_field
+from .runner import train_runs
+from .study import CHECKPOINT_EVERY
 
 
 # ------------------------------------------------------------------------------ commands --
@@ -108,9 +51,6 @@ def cmd_cases(args) -> int:
 
 
 def cmd_show(args) -> int:
-    from .env import render_ascii
-    from .reward import exposure_field
-
     case = get_case(args.case, args.cases)
     print(f"{case.id}: {case.title}")
     print(f"grid {case.grid_size} x {case.grid_size}, S = {case.start}, E = {case.exit}")
@@ -128,9 +68,6 @@ def cmd_show(args) -> int:
 
 
 def cmd_ground_truth(args) -> int:
-    from .ground_truth import ground_truth
-    from .reward import RewardConfig
-
     case = get_case(args.case, args.cases)
     try:
         reward = RewardConfig(mode=args.reward_mode, n=args.n)
@@ -154,12 +91,10 @@ def cmd_ground_truth(args) -> int:
 
 
 def _hyper(args):
-    from .train import Hyper
-
     # precedence: Hyper's defaults < --hyper FILE < --set KEY=VALUE (in order) < --episodes
     d: dict = {}
     if getattr(args, "hyper", None):
-        loaded = _read_yaml(args.hyper, "hyperparameters")
+        loaded = read_yaml(args.hyper, "hyperparameters")
         if not isinstance(loaded, dict):
             raise UsageError(f"{args.hyper}: expected a mapping of hyperparameters")
         d.update(loaded)
@@ -170,7 +105,7 @@ def _hyper(args):
         try:
             d[k.strip()] = yaml.safe_load(v)
         except yaml.YAMLError as e:
-            raise UsageError(f"--set {kv}: the value of {k.strip()} is {_yaml_problem(e)}") \
+            raise UsageError(f"--set {kv}: the value of {k.strip()} is {yaml_problem(e)}") \
                 from None
         except RecursionError:
             raise UsageError(f"--set {kv}: the value is nested too deeply") from None
@@ -182,20 +117,8 @@ def _hyper(args):
         raise UsageError(f"hyperparameters: {e}") from None
 
 
-def _device(name: str) -> str:
-    import torch
-
-    if name == "auto":
-        return "cuda" if torch.cuda.is_available() else "cpu"
-    if name == "cuda" and not torch.cuda.is_available():
-        raise UsageError("--device cuda: no CUDA device is available")
-    return name
-
-
 def _check_out_dirs(specs, dirs) -> None:
     """Every run directory must be creatable: no existing file on its way, nothing read-only."""
-    import os
-
     for s, d in zip(specs, dirs, strict=True):
         p = Path(d)
         for q in (p, *p.parents):
@@ -209,13 +132,9 @@ def _check_out_dirs(specs, dirs) -> None:
 
 
 def _train(args, specs, dirs) -> int:
-    import torch
-
-    from .train import train_runs
-
     # every check comes before anything is written (or torch's thread count is changed)
     hyper = _hyper(args)
-    device = _device(args.device)
+    device = resolve_device(args.device)
     for s in specs:
         get_case(s.case, args.cases)  # unknown cases fail before anything is written
     _check_out_dirs(specs, dirs)
@@ -227,7 +146,7 @@ def _train(args, specs, dirs) -> int:
         bar.close()
     failed = [r for r in results if r.status != "complete"]
     for r in failed:
-        print(f"raddqn: {_one_line(r.error)}", file=sys.stderr)
+        print(f"raddqn: {one_line(r.error)}", file=sys.stderr)
     if failed:
         print(f"raddqn: {len(failed)} of {len(results)} runs failed; the others completed and "
               "are unaffected", file=sys.stderr)
@@ -235,8 +154,8 @@ def _train(args, specs, dirs) -> int:
     if not args.quiet:
         for r, d in zip(results, dirs, strict=True):
             g = json.loads((Path(d) / "greedy.json").read_text())
-            print(f"{r.spec.name}: {r.moves} moves, win rate (last 10 %) "
-                  f"{r.logs[-max(1, len(r.logs) // 10):, 1].mean():.2f}, greedy path "
+            late = r.logs[-max(1, len(r.logs) // 10):, LOG_COLUMN["win"]].mean()
+            print(f"{r.spec.name}: {r.moves} moves, win rate (last 10 %) {late:.2f}, greedy path "
                   f"{'reaches E' if g['won'] else 'fails'} in {g['steps']} moves -> {d}")
     return 0
 
@@ -244,10 +163,6 @@ def _train(args, specs, dirs) -> int:
 def _progress(args, hyper, n_runs):
     if args.quiet or not sys.stderr.isatty():
         return None
-    import time
-
-    from tqdm import tqdm
-
     bar = tqdm(total=hyper.episodes * n_runs, unit="ep", desc="training", file=sys.stderr)
     t0 = time.perf_counter()
     last = {"win": "-"}
@@ -272,8 +187,6 @@ def _progress(args, hyper, n_runs):
 
 
 def _spec(case, exploration, sync, seed):
-    from .train import RunSpec
-
     try:
         return RunSpec(case, exploration, sync, seed)
     except ValueError as e:
@@ -286,9 +199,7 @@ def cmd_train(args) -> int:
 
 def _runs_file_specs(path) -> list:
     """The runs of a ``{runs: [{case, exploration, sync, seed}, ...]}`` file, validated."""
-    from .train import EXPLORATIONS, SYNCS
-
-    doc = _read_yaml(path, "the run list")
+    doc = read_yaml(path, "the run list")
     runs = doc.get("runs") if isinstance(doc, dict) else None
     if not isinstance(runs, list) or not runs:
         raise UsageError(f"{path}: runs: expected a non-empty list")
@@ -303,7 +214,7 @@ def _runs_file_specs(path) -> list:
             if not (isinstance(r[k], str) and r[k] in allowed):
                 raise UsageError(f"{where}.{k}: expected one of {', '.join(allowed)}, "
                                  f"got {r[k]!r}")
-        problem = _seed_problem(r["seed"])
+        problem = seed_problem(r["seed"])
         if problem:
             raise UsageError(f"{where}.seed: {problem}")
         spec = _spec(r["case"], r["exploration"], r["sync"], r["seed"])
@@ -322,21 +233,17 @@ def _run_name_spec(name: str):
         raise UsageError(f"--run {name}: expected CASE/EXPLORATION-SYNC/seedSEED, "
                          "e.g. case1/restricted-vanilla/seed3007")
     try:
-        seed = _seed(parts[2][4:])
+        run_seed = seed(parts[2][4:])
     except argparse.ArgumentTypeError as e:
         raise UsageError(f"--run {name}: seed: {e}") from None
-    from .train import EXPLORATIONS, SYNCS
-
     for k, v, allowed in (("exploration", variant[0], EXPLORATIONS),
                           ("sync", variant[1], SYNCS)):
         if v not in allowed:
             raise UsageError(f"--run {name}: {k} must be one of {', '.join(allowed)}, got {v!r}")
-    return _spec(parts[0], variant[0], variant[1], seed)
+    return _spec(parts[0], variant[0], variant[1], run_seed)
 
 
 def cmd_train_batch(args) -> int:
-    from .results import run_dir
-
     if args.runs_file and args.run:
         raise UsageError("train-batch: give --runs-file or --run, not both")
     if args.runs_file:
@@ -362,59 +269,51 @@ def cmd_train_batch(args) -> int:
     return _train(args, specs, dirs)
 
 
-def cmd_bench(args) -> int:
-    from .bench import main as bench_main
-
-    return bench_main(args)
-
-
 # -------------------------------------------------------------------------------- parser --
 def _train_flags(p):
-    p.add_argument("--episodes", type=_positive_int, default=None,
-                   help="episodes per run (default 5000); wins over episodes from --hyper "
-                   "and --set episodes=")
+    p.add_argument("--episodes", type=positive_int, default=None,
+                   help=f"episodes per run (default Table I's {Hyper.episodes}); wins over "
+                   "episodes from --hyper and --set episodes=")
     p.add_argument("--hyper", metavar="YAML", help="hyperparameters file (Hyper fields)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override one hyperparameter with a YAML value, e.g. --set "
                    "peek_test=paper (repeatable; wins over --hyper, a later --set wins over "
                    "an earlier one, --episodes wins over --set episodes=)")
     p.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto")
-    p.add_argument("--threads", type=_positive_int, default=1,
+    p.add_argument("--threads", type=positive_int, default=1,
                    help="torch intra-op threads (default 1: numbers do not depend on it)")
-    p.add_argument("--checkpoint-every", type=_positive_int, default=500, metavar="K",
-                   help="checkpoint every K episodes (default 500)")
+    p.add_argument("--checkpoint-every", type=positive_int, default=CHECKPOINT_EVERY,
+                   metavar="K", help=f"checkpoint every K episodes (default {CHECKPOINT_EVERY})")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
-    _add_cases_flag(p)
+    add_cases_flag(p)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .train import EXPLORATIONS, SYNCS
-
-    top = _Parser(prog="raddqn", description=__doc__.splitlines()[0],
+    top = Parser(prog="raddqn", description=__doc__.splitlines()[0],
                   formatter_class=argparse.RawDescriptionHelpFormatter)
-    sub = top.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    sub = top.add_subparsers(dest="command", required=True, parser_class=Parser)
 
     p = sub.add_parser("cases", help="list the case ids of the catalogue, one a line")
-    _add_cases_flag(p)
+    add_cases_flag(p)
     p.set_defaults(func=cmd_cases)
 
     p = sub.add_parser("show", help="print a case's map and exposure field")
     p.add_argument("case")
-    _add_cases_flag(p)
+    add_cases_flag(p)
     p.set_defaults(func=cmd_show)
 
     p = sub.add_parser("ground-truth", help="Dijkstra path and certified optimum of a case")
     p.add_argument("case")
     p.add_argument("--json", action="store_true", help="print JSON")
-    _reward_flags(p)
-    _add_cases_flag(p)
+    add_reward_flags(p)
+    add_cases_flag(p)
     p.set_defaults(func=cmd_ground_truth)
 
     p = sub.add_parser("train", help="train one run into --out DIR")
     p.add_argument("--case", required=True)
     p.add_argument("--exploration", choices=EXPLORATIONS, required=True)
     p.add_argument("--sync", choices=SYNCS, required=True)
-    p.add_argument("--seed", type=_seed, required=True, help="0 <= seed < 2**64")
+    p.add_argument("--seed", type=seed, required=True, help="0 <= seed < 2**64")
     p.add_argument("--out", required=True, metavar="DIR", help="the run's directory")
     _train_flags(p)
     p.set_defaults(func=cmd_train)
@@ -426,7 +325,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--case", nargs="+", default=["case1"])
     p.add_argument("--exploration", nargs="+", choices=EXPLORATIONS, default=list(EXPLORATIONS))
     p.add_argument("--sync", nargs="+", choices=SYNCS, default=list(SYNCS))
-    p.add_argument("--seed", nargs="+", type=_seed, default=[3007])
+    p.add_argument("--seed", nargs="+", type=seed, default=[RELEASE_SEEDS[0]],
+                   help=f"seeds (default {RELEASE_SEEDS[0]}, the release's first)")
     p.add_argument("--runs-file", metavar="YAML",
                    help="a file {runs: [{case, exploration, sync, seed}, ...]} instead of a grid")
     p.add_argument("--run", nargs="+", metavar="NAME",
@@ -435,24 +335,8 @@ def build_parser() -> argparse.ArgumentParser:
     _train_flags(p)
     p.set_defaults(func=cmd_train_batch)
 
-    from .cli_study import add_study_commands
-
     add_study_commands(sub)
-
-    p = sub.add_parser("bench", help="training speed benchmark (prints a table)")
-    p.add_argument("--episodes", type=_positive_int, default=5000,
-                   help="episodes per run (default 5000)")
-    p.add_argument("--which", nargs="+", choices=("a", "b", "c"), default=["a", "b"],
-                   help="a: one run; b: 30 runs (6 variants x 5 seeds); c: 240 runs")
-    p.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto")
-    p.add_argument("--threads", type=_positive_int, default=None,
-                   help="torch threads (default: all cores)")
-    p.add_argument("--jobs", type=_positive_int, default=1, metavar="N",
-                   help="(c) only: train its groups (cases with 2 and with 3 sources) in N "
-                   "processes at once (default 1: one after another)")
-    p.add_argument("--case", default="release")
-    _add_cases_flag(p)
-    p.set_defaults(func=cmd_bench)
+    add_bench_command(sub)
     return top
 
 
@@ -461,7 +345,7 @@ def main(argv=None) -> int:
         args = build_parser().parse_args(argv)
         return args.func(args)
     except (UsageError, CaseError) as e:
-        print(f"raddqn: {_one_line(e)}", file=sys.stderr)
+        print(f"raddqn: {one_line(e)}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("raddqn: interrupted", file=sys.stderr)
@@ -469,8 +353,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    # run the package's own module: under ``python -m raddqn.cli`` this file is ``__main__``,
-    # and bench.py raises ``raddqn.cli.UsageError``, which ``__main__.main`` would not catch
-    from raddqn.cli import main as _main
-
-    sys.exit(_main())
+    sys.exit(main())

@@ -12,64 +12,79 @@ from __future__ import annotations
 import json
 import shlex
 import sys
+import time
+from collections import defaultdict
 from pathlib import Path
+
+import pandas as pd
+
+from .cases import get_case
+from .check import check_table, format_check, load_reference, write_reference
+from .cli_common import UsageError, add_cases_flag, positive_int, probability
+from .compare import paper_check, paper_comparison
+from .fidelity import default_fidelity_path, load_fidelity, to_csv
+from .fidelity import to_markdown as fidelity_markdown
+from .figures import FIGURES, Results, draw
+from .greedy import regreedy
+from .results import atomic_write, run_progress
+from .study import (
+    BOOTSTRAP_RESAMPLES,
+    BOOTSTRAP_SEED,
+    CONFIDENCE,
+    DNC_LAST_EPISODES,
+    DNC_MIN_WIN_RATE,
+    FIGURE_VARIANT,
+    PAPER_TOLERANCE,
+    TABLE2_CASES,
+    WINDOW,
+)
+from .summary import summarize_case, write_table
+from .tables import METRICS, read_paper_table, table2, to_latex, to_markdown
 
 __all__ = ["add_study_commands"]
 
 
-def _usage(msg):
-    from .cli import UsageError
-
-    return UsageError(msg)
-
-
 def _csv(path):
-    import pandas as pd
-
     try:
         return pd.read_csv(path, comment="#")
     except FileNotFoundError:
-        raise _usage(f"{path}: no such file") from None
+        raise UsageError(f"{path}: no such file") from None
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as e:
-        raise _usage(f"{path}: not a readable CSV table ({str(e).splitlines()[0]})") from None
+        raise UsageError(f"{path}: not a readable CSV table ({str(e).splitlines()[0]})") from None
 
 
 def _need(df, path, columns):
     missing = [c for c in columns if c not in df.columns]
     if missing:
-        raise _usage(f"{path}: missing columns {', '.join(missing)}")
+        raise UsageError(f"{path}: missing columns {', '.join(missing)}")
 
 
 def _ground_truths(paths, cases_file) -> dict:
-    from .cases import get_case
-
     out = {}
     for p in paths:
         try:
             g = json.loads(Path(p).read_text())
         except FileNotFoundError:
-            raise _usage(f"{p}: no such file") from None
+            raise UsageError(f"{p}: no such file") from None
         except (json.JSONDecodeError, UnicodeDecodeError) as e:
-            raise _usage(f"{p}: not a ground-truth JSON file ({e})") from None
+            raise UsageError(f"{p}: not a ground-truth JSON file ({e})") from None
         if not isinstance(g, dict) or not {"case", "dijkstra", "optimum"} <= set(g):
-            raise _usage(f"{p}: not a ground-truth JSON file (needs case, dijkstra, optimum)")
+            raise UsageError(f"{p}: not a ground-truth JSON file (needs case, dijkstra, optimum)")
         g["grid_size"] = get_case(g["case"], cases_file).grid_size
         out[g["case"]] = g
     return out
 
 
 def cmd_summarize(args) -> int:
-    from .summary import summarize_case, write_table
-
     gts = _ground_truths([args.ground_truth], args.cases)
     (gt,) = gts.values()
     for d in args.run_dir:
         if not (Path(d) / "run.json").exists():
-            raise _usage(f"{d}: not a finished run directory (no run.json)")
+            raise UsageError(f"{d}: not a finished run directory (no run.json)")
     try:
         runs, eps = summarize_case(args.run_dir, gt, args.window, args.dnc_last, args.dnc_win)
     except ValueError as e:
-        raise _usage(str(e)) from None
+        raise UsageError(str(e)) from None
     out = Path(args.out)
     write_table(eps, out / "episodes.csv.gz")
     write_table(runs, out / "runs.csv")
@@ -77,26 +92,17 @@ def cmd_summarize(args) -> int:
 
 
 def cmd_concat(args) -> int:
-    import pandas as pd
-
-    from .summary import write_table
-
     write_table(pd.concat([_csv(p) for p in args.inputs], ignore_index=True), args.out)
     return 0
 
 
 def cmd_table2(args) -> int:
-    import pandas as pd
-
-    from .results import atomic_write
-    from .tables import METRICS, table2, to_latex, to_markdown
-
     runs = pd.concat([_csv(p) for p in args.runs], ignore_index=True)
     _need(runs, args.runs[0], ["case", "exploration", "sync", "dnc"]
           + [m for m, _ in METRICS.values()])
     missing = [c for c in args.cases if c not in set(runs["case"])]
     if missing:
-        raise _usage(f"{' '.join(args.runs)}: no runs of case {missing[0]}")
+        raise UsageError(f"{' '.join(args.runs)}: no runs of case {missing[0]}")
     dnc_rule = (f"DNC: more than half of the seeds did not converge (win rate over the last "
                 f"{args.dnc_last} episodes below {args.dnc_win:.0%}, or a final greedy path "
                 "that misses the exit).")
@@ -116,13 +122,9 @@ def cmd_table2(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from .compare import paper_comparison
-    from .results import atomic_write
-    from .tables import read_paper_table
-
     runs, t = _csv(args.runs), _csv(args.table)
     if not Path(args.paper).exists():
-        raise _usage(f"{args.paper}: no such file")
+        raise UsageError(f"{args.paper}: no such file")
     paper = read_paper_table(args.paper)
     gts = _ground_truths(args.ground_truth, args.cases)
     text = paper_comparison(runs, t, paper, gts, args.confidence)
@@ -131,8 +133,6 @@ def cmd_compare(args) -> int:
 
 
 def cmd_check(args) -> int:
-    from .check import check_table, format_check, load_reference, write_reference
-
     runs = _csv(args.summary)
     if args.write_reference:
         cmd = "raddqn check " + " ".join(shlex.quote(a) for a in sys.argv[2:])
@@ -140,53 +140,57 @@ def cmd_check(args) -> int:
         print(f"wrote {args.write_reference}")
         return 0
     if not args.reference:
-        raise _usage("check: give --reference FILE (or --write-reference FILE)")
+        raise UsageError("check: give --reference FILE (or --write-reference FILE)")
     try:
         ref = load_reference(args.reference)
     except FileNotFoundError:
-        raise _usage(f"{args.reference}: no such file") from None
+        raise UsageError(f"{args.reference}: no such file") from None
     except ValueError as e:
-        raise _usage(str(e)) from None
+        raise UsageError(str(e)) from None
     t = check_table(runs, ref)
     text = format_check(t)
     print(text, end="")
     if args.out and bool(t["pass"].all()):
-        from .results import atomic_write
-
         atomic_write(Path(args.out), lambda p: Path(p).write_text(text))
     return 0 if bool(t["pass"].all()) else 1
 
 
 def cmd_paper_check(args) -> int:
-    from .compare import paper_check
-    from .tables import read_paper_table
-
     t = _csv(args.table)
     if not Path(args.paper).exists():
-        raise _usage(f"{args.paper}: no such file")
+        raise UsageError(f"{args.paper}: no such file")
     text, bad = paper_check(t, read_paper_table(args.paper), args.tolerance)
     print(text, end="")
     return 1 if (bad and args.strict) else 0
 
 
-def cmd_figure(args) -> int:
-    from .figures import FIGURES, Results, draw
+def cmd_fidelity(args) -> int:
+    try:
+        rows = load_fidelity(args.table)
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+    text = fidelity_markdown(rows) if args.format == "md" else to_csv(rows)
+    if args.out:
+        atomic_write(Path(args.out), lambda p: Path(p).write_text(text, encoding="utf-8"))
+    else:
+        print(text, end="")
+    return 0
 
+
+def cmd_figure(args) -> int:
     if args.name not in FIGURES:
-        raise _usage(f"figure: unknown figure {args.name!r} (one of {', '.join(FIGURES)})")
+        raise UsageError(f"figure: unknown figure {args.name!r} (one of {', '.join(FIGURES)})")
     if args.variant.count("-") != 1:
-        raise _usage(f"--variant {args.variant}: expected EXPLORATION-SYNC")
+        raise UsageError(f"--variant {args.variant}: expected EXPLORATION-SYNC")
     try:
         draw(args.name, Results(args.results, args.cases, args.window, args.variant), args.out)
     except FileNotFoundError as e:
-        raise _usage(f"figure {args.name}: missing input {e.filename}") from None
+        raise UsageError(f"figure {args.name}: missing input {e.filename}") from None
     return 0
 
 
 def progress_table(rows, now: float) -> str:
     """Text table of :func:`raddqn.results.run_progress` rows, one line per case x variant."""
-    from collections import defaultdict
-
     groups = defaultdict(list)
     for r in rows:
         groups[r["run"].rsplit("/", 1)[0]].append(r)
@@ -208,32 +212,26 @@ def progress_table(rows, now: float) -> str:
 
 
 def cmd_progress(args) -> int:
-    import time
-
-    from .results import run_progress
-
     if not Path(args.runs).is_dir():
-        raise _usage(f"--runs {args.runs}: no such directory")
+        raise UsageError(f"--runs {args.runs}: no such directory")
     rows = run_progress(args.runs)
     if not rows:
-        raise _usage(f"--runs {args.runs}: no run directories (CASE/EXPLORATION-SYNC/seedN)")
+        raise UsageError(f"--runs {args.runs}: no run directories (CASE/EXPLORATION-SYNC/seedN)")
     print(progress_table(rows, time.time()), end="")
     return 0
 
 
 def cmd_regreedy(args) -> int:
-    from .results import regreedy
-
     dirs = [Path(d) for d in args.run_dir]
     for d in dirs:
         if not (d / "run.json").exists() or not (d / "model.pt").exists():
-            raise _usage(f"{d}: not a finished run directory (needs run.json and model.pt)")
+            raise UsageError(f"{d}: not a finished run directory (needs run.json and model.pt)")
     reached = 0
     for d in dirs:
         try:
             g = regreedy(d)
         except ValueError as e:
-            raise _usage(str(e)) from None
+            raise UsageError(str(e)) from None
         reached += g["won"]
         if not args.quiet:
             print(f"{d}: {'reaches E' if g['won'] else 'misses E'} in {g['steps']} moves, "
@@ -243,35 +241,26 @@ def cmd_regreedy(args) -> int:
 
 
 def add_study_commands(sub) -> None:
-    from .cli import _add_cases_flag, _positive_int
-
-    def prob(text):
-        import argparse
-
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-        if not 0 < v < 1:
-            raise argparse.ArgumentTypeError(f"must lie strictly between 0 and 1, got {v}")
-        return v
-
     def dnc_flags(p):
-        p.add_argument("--dnc-last", type=_positive_int, default=500, metavar="N",
-                       help="DNC test: win rate over a run's last N episodes (default 500)")
-        p.add_argument("--dnc-win", type=prob, default=0.5, metavar="RATE",
-                       help="DNC test: ... below RATE (default 0.5)")
+        p.add_argument("--dnc-last", type=positive_int, default=DNC_LAST_EPISODES, metavar="N",
+                       help="DNC test: win rate over a run's last N episodes (default "
+                       f"{DNC_LAST_EPISODES})")
+        p.add_argument("--dnc-win", type=probability, default=DNC_MIN_WIN_RATE, metavar="RATE",
+                       help=f"DNC test: ... below RATE (default {DNC_MIN_WIN_RATE})")
+
+    def window_flag(p):
+        p.add_argument("--window", type=positive_int, default=WINDOW,
+                       help=f"moving-average window in episodes (default {WINDOW})")
 
     p = sub.add_parser("summarize", help="tidy tables of one case's finished runs")
     p.add_argument("--run-dir", nargs="+", required=True, metavar="DIR")
     p.add_argument("--ground-truth", required=True, metavar="JSON",
                    help="the case's `raddqn ground-truth --json` output")
-    p.add_argument("--window", type=_positive_int, default=100,
-                   help="moving-average window in episodes (default 100)")
+    window_flag(p)
     dnc_flags(p)
     p.add_argument("--out", required=True, metavar="DIR",
                    help="writes DIR/runs.csv and DIR/episodes.csv.gz")
-    _add_cases_flag(p)
+    add_cases_flag(p)
     p.set_defaults(func=cmd_summarize)
 
     p = sub.add_parser("concat", help="concatenate CSV tables (plain or .gz)")
@@ -282,13 +271,13 @@ def add_study_commands(sub) -> None:
     p = sub.add_parser("table2", help="Table II (CSV, Markdown, LaTeX) from the run summary")
     p.add_argument("--runs", nargs="+", required=True, metavar="CSV",
                    help="the summary's runs.csv (several are concatenated)")
-    p.add_argument("--cases", nargs="+", default=["case1", "case2", "case3", "case4", "case5"],
-                   help="table rows (default case1-case5)")
+    p.add_argument("--cases", nargs="+", default=list(TABLE2_CASES),
+                   help=f"table rows (default {' '.join(TABLE2_CASES)})")
     p.add_argument("--out-prefix", default="results/table2",
                    help="writes PREFIX.{csv,md,tex} and PREFIX_greedy.{csv,md,tex}")
-    p.add_argument("--confidence", type=prob, default=0.95)
-    p.add_argument("--resamples", type=_positive_int, default=10000)
-    p.add_argument("--seed", type=int, default=0, help="bootstrap seed")
+    p.add_argument("--confidence", type=probability, default=CONFIDENCE)
+    p.add_argument("--resamples", type=positive_int, default=BOOTSTRAP_RESAMPLES)
+    p.add_argument("--seed", type=int, default=BOOTSTRAP_SEED, help="bootstrap seed")
     dnc_flags(p)
     p.set_defaults(func=cmd_table2)
 
@@ -297,9 +286,9 @@ def add_study_commands(sub) -> None:
     p.add_argument("--table", required=True, metavar="CSV", help="our table2.csv")
     p.add_argument("--paper", default="config/paper/table2.csv", metavar="CSV")
     p.add_argument("--ground-truth", nargs="+", required=True, metavar="JSON")
-    p.add_argument("--confidence", type=prob, default=0.95)
+    p.add_argument("--confidence", type=probability, default=CONFIDENCE)
     p.add_argument("--out", default="results/paper_comparison.md")
-    _add_cases_flag(p)
+    add_cases_flag(p)
     p.set_defaults(func=cmd_compare)
 
     p = sub.add_parser("check", help="reproduced numbers against reference values (exit 1 on "
@@ -315,12 +304,19 @@ def add_study_commands(sub) -> None:
     p.add_argument("name", help="figure name, e.g. fig3_two_sources (see raddqn.figures)")
     p.add_argument("--results", default="results", help="the workflow's output root")
     p.add_argument("--out", required=True, metavar="PNG")
-    p.add_argument("--window", type=_positive_int, default=100,
-                   help="moving-average window in episodes (default 100)")
-    p.add_argument("--variant", default="restricted-vanilla",
-                   help="the variant single-variant figures show (default restricted-vanilla)")
-    _add_cases_flag(p)
+    window_flag(p)
+    p.add_argument("--variant", default=FIGURE_VARIANT,
+                   help=f"the variant single-variant figures show (default {FIGURE_VARIANT})")
+    add_cases_flag(p)
     p.set_defaults(func=cmd_figure)
+
+    p = sub.add_parser("fidelity", help="the fidelity table (paper, release, ours, option) as "
+                       "Markdown (docs/fidelity.md) or CSV (the workflow report)")
+    p.add_argument("--table", metavar="CSV", default=None,
+                   help=f"the table's data (default {default_fidelity_path()})")
+    p.add_argument("--format", choices=("md", "csv"), default="md")
+    p.add_argument("--out", metavar="FILE", help="write here (atomically) instead of stdout")
+    p.set_defaults(func=cmd_fidelity)
 
     p = sub.add_parser("progress", help="where a training study stands: runs complete, "
                        "running (episodes reached at the last checkpoint), errors")
@@ -337,6 +333,7 @@ def add_study_commands(sub) -> None:
     p = sub.add_parser("paper-check", help="our Table II against the paper's, cell by cell")
     p.add_argument("--table", required=True, metavar="CSV", help="our table2.csv")
     p.add_argument("--paper", default="config/paper/table2.csv", metavar="CSV")
-    p.add_argument("--tolerance", type=float, default=0.15)
+    p.add_argument("--tolerance", type=float, default=PAPER_TOLERANCE,
+                   help=f"|ours - paper| allowed per cell (default {PAPER_TOLERANCE})")
     p.add_argument("--strict", action="store_true", help="exit 1 when a cell differs")
     p.set_defaults(func=cmd_paper_check)

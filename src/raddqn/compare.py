@@ -15,9 +15,10 @@ from collections import Counter
 import numpy as np
 import pandas as pd
 
+from .hyper import VARIANTS, variant_label
 from .metrics import frechet
 from .stats import kendall_tau
-from .tables import CASE_LABELS, VARIANT_LABELS, VARIANTS
+from .tables import CASE_LABELS
 
 __all__ = ["paper_comparison", "paper_check", "claims"]
 
@@ -27,7 +28,7 @@ NT = "not testable"
 
 
 def _label(v):
-    return VARIANT_LABELS[v][0]
+    return variant_label(v)
 
 
 def _verdict(k: int, n: int) -> str:

@@ -27,7 +27,8 @@ import torch
 from .cases import Case
 from .reward import RewardConfig, exposure_field, reward_field
 
-__all__ = ["ACTIONS", "ACTION_NAMES", "GridBatch", "FAIL_NONE", "FAIL_MOVE_LIMIT", "FAIL_DEAD_END"]
+__all__ = ["ACTIONS", "ACTION_NAMES", "GridBatch", "FAIL_NONE", "FAIL_MOVE_LIMIT", "FAIL_DEAD_END",
+           "render_ascii"]
 
 #: The eight moves as (dx, dy) in the paper frame (x right, y up). Index order is the release's
 #: (row, col) order up, down, left, right, up-right, up-left, down-right, down-left with
@@ -165,3 +166,23 @@ class GridBatch:
         over = self.moves > self.max_moves
         fail = (over | ~self.mask.any(1)).long() * (2 - over.long()) * (~won)
         return cell, reward, won, fail
+
+
+def render_ascii(case: Case, visited=None, agent: tuple[int, int] | None = None) -> str:
+    """Text map, top row y = N - 1: ``S`` entry, ``E`` exit, ``1``..``9`` sources (``#`` past
+    nine), ``A`` agent, ``o`` visited, ``.`` free."""
+    N = case.grid_size
+    grid = [["." for _ in range(N)] for _ in range(N)]
+    if visited is not None:
+        for c in np.flatnonzero(visited):
+            y, x = divmod(int(c), N)
+            grid[y][x] = "o"
+    for i, s in enumerate(case.sources):
+        grid[s.pos[1]][s.pos[0]] = str(i + 1) if i < 9 else "#"
+    grid[case.start[1]][case.start[0]] = "S"
+    grid[case.exit[1]][case.exit[0]] = "E"
+    if agent is not None and agent not in (case.start, case.exit):
+        grid[agent[1]][agent[0]] = "A"
+    rows = [f"{y:>2} " + " ".join(grid[y]) for y in range(N - 1, -1, -1)]
+    rows.append("   " + " ".join(str(x % 10) for x in range(N)))
+    return "\n".join(rows) + "\n"

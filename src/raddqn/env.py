@@ -1,21 +1,7 @@
 """``RadGrid-v0``: the contaminated floor as a Gymnasium environment (paper section II-B).
 
-An agent walks from the entry S to the exit E of an N x N floor while point sources
-irradiate it. ``gymnasium.make("RadGrid-v0", case="case1")`` after ``import raddqn``.
-
-- Observation: ``Box(0, 1 + 1/N, ((K + 2) N^2,), float32)``, one-hot planes player, goal,
-  sources (indexed ``y * N + x``), plus uniform noise in [0, 1/N) after every move (none after
-  ``reset``), as the authors' release does. ``noise=False`` turns the noise off.
-- Actions: ``Discrete(8)``, the moves :data:`ACTIONS` as (dx, dy) in the paper frame. Moves off
-  the grid, onto a source or onto a visited cell are invalid; ``info["action_mask"]`` lists the
-  valid ones. An invalid action is replaced by the next valid one in index order (the paper's
-  "asked to choose the next available valid action"); ``info["invalid_action"]`` says so.
-- Reward: :mod:`raddqn.reward` (``reward_mode`` "release" by default, or "paper").
-- Episode end: ``terminated`` on entering the exit (a win); ``truncated`` on failure, after
-  move ``max_moves + 1`` or at a dead end (no valid move left). Failures are truncations
-  because the release bootstraps through them (it stores them with done = False).
-- ``info``: ``position`` (x, y), ``action_mask`` (8 booleans), ``exposure`` of the cell entered,
-  ``won``, ``failure`` ("", "move_limit" or "dead_end"), ``moves``, ``action`` (the move made).
+``gymnasium.make("RadGrid-v0", case="case1")`` after ``import raddqn``; the class docstring of
+:class:`RadGridEnv` describes its spaces, rewards and episode ends.
 """
 
 from __future__ import annotations
@@ -28,7 +14,8 @@ import torch
 from gymnasium import spaces
 
 from .cases import Case, get_case
-from .core import ACTIONS, FAIL_DEAD_END, FAIL_MOVE_LIMIT, GridBatch
+from .core import ACTIONS, FAIL_DEAD_END, FAIL_MOVE_LIMIT, GridBatch, render_ascii
+from .hyper import Hyper
 from .reward import RewardConfig
 
 __all__ = ["ACTIONS", "RadGridEnv"]
@@ -37,18 +24,79 @@ _FAILURES = {FAIL_MOVE_LIMIT: "move_limit", FAIL_DEAD_END: "dead_end"}
 
 
 class RadGridEnv(gym.Env):
-    """The RadGrid floor; a thin wrapper of :class:`raddqn.core.GridBatch` with one floor."""
+    """
+    The RadGrid floor: an agent walks from the entry S to the exit E of a contaminated floor
+    while radioactive point sources irradiate it (paper section II-B).
+
+    ## Description
+    An N x N grid of cells in the paper's frame (x to the right, y up; 10 x 10 in every
+    catalogue case, S = (0, 9) top left, E = (9, 0) bottom right) holds K point sources, each
+    with a strength (``config/cases.yaml``: Cases I-V, V1-V3 and the release's layout). A
+    source cell is impassable and the agent may not revisit a cell in an episode. A thin
+    wrapper of :class:`raddqn.core.GridBatch` with one floor: the trainer steps the same core,
+    so both share one implementation of the rules.
+
+    ## Action Space
+    ``Discrete(8)``: the moves :data:`raddqn.core.ACTIONS` as (dx, dy), in the release's index
+    order up, down, left, right, up-right, up-left, down-right, down-left. A move off the grid,
+    onto a source or onto a visited cell is invalid (``info["action_mask"]`` lists the valid
+    ones); an invalid action is replaced by the next valid one in index order, the paper's
+    "asked to choose the next available valid action" (``info["invalid_action"]`` says so).
+
+    ## Observation Space
+    ``Box(0, 1 + 1/N, ((K + 2) N^2,), float32)``: one 0/1 plane each for the player, the goal
+    and the K sources (cells indexed ``y * N + x``), plus uniform noise in [0, 1/N) on every
+    entry after each move (none after ``reset``), as the authors' release does.
+
+    ## Rewards
+    Eq. 2 (:mod:`raddqn.reward`): r = n / d(p, E)^2 - sum_i Gamma S_i / d(p, s_i)^2 for the
+    cell p entered (``reward_mode="release"``), or eq. 2 as printed with n / d(p, E)
+    (``"paper"``); entering E earns n / 0.1 - exposure(E).
+
+    ## Starting State
+    The agent stands on S, the only visited cell; the first observation carries no noise.
+
+    ## Episode End
+    - Termination: the agent enters E (a win; the test comes first, so E on the last allowed
+      move is a win).
+    - Truncation: a failure, after move ``max_moves + 1`` (31) or on a cell with no valid move
+      left (``info["failure"]`` is ``"move_limit"`` or ``"dead_end"``). Failures are truncations
+      because the release bootstraps through them (it stores them with done = False).
+
+    ``info``: ``position`` (x, y), ``action_mask`` (8 booleans), ``exposure`` of the cell
+    entered, ``won``, ``failure`` ("", "move_limit" or "dead_end"), ``moves``, and after a step
+    ``action`` (the move made) and ``invalid_action``.
+
+    ## Arguments
+    ```python
+    import gymnasium as gym, raddqn
+    env = gym.make("RadGrid-v0", case="case1", reward_mode="release", n=1.0, gamma_const=1.0,
+                   noise=True, max_moves=30, cases_path=None, render_mode="ansi")
+    ```
+    - ``case``: a catalogue id, a case mapping or a :class:`raddqn.cases.Case`.
+    - ``reward_mode``, ``n``, ``gamma_const``: eq. 2's mode, exit weight n and constant Gamma
+      (defaults: :class:`raddqn.reward.RewardConfig`).
+    - ``noise``: the observation noise on or off.
+    - ``max_moves``: an episode fails after move ``max_moves + 1`` (default
+      :attr:`raddqn.hyper.Hyper.max_moves`).
+    - ``cases_path``: another catalogue YAML.
+    - ``render_mode``: ``"ansi"`` draws the floor as text (``S``, ``E``, source digits,
+      ``A`` agent, ``o`` visited).
+
+    ## Version History
+    - v0: the initial version.
+    """
 
     metadata = {"render_modes": ["ansi"], "render_fps": 4}
 
     def __init__(
         self,
         case: str | Mapping | Case = "case1",
-        reward_mode: str = "release",
-        n: float = 1.0,
-        gamma_const: float = 1.0,
-        noise: bool = True,
-        max_moves: int = 30,
+        reward_mode: str = RewardConfig.mode,
+        n: float = RewardConfig.n,
+        gamma_const: float = RewardConfig.gamma_const,
+        noise: bool = Hyper.noise,
+        max_moves: int = Hyper.max_moves,
         cases_path: str | None = None,
         render_mode: str | None = None,
     ):
@@ -109,23 +157,3 @@ class RadGridEnv(gym.Env):
         if self.render_mode != "ansi":
             return None
         return render_ascii(self.case, self.core.visited[0].numpy(), self._xy())
-
-
-def render_ascii(case: Case, visited=None, agent: tuple[int, int] | None = None) -> str:
-    """Text map, top row y = N - 1: ``S`` entry, ``E`` exit, ``1``..``9`` sources (``#`` past
-    nine), ``A`` agent, ``o`` visited, ``.`` free."""
-    N = case.grid_size
-    grid = [["." for _ in range(N)] for _ in range(N)]
-    if visited is not None:
-        for c in np.flatnonzero(visited):
-            y, x = divmod(int(c), N)
-            grid[y][x] = "o"
-    for i, s in enumerate(case.sources):
-        grid[s.pos[1]][s.pos[0]] = str(i + 1) if i < 9 else "#"
-    grid[case.start[1]][case.start[0]] = "S"
-    grid[case.exit[1]][case.exit[0]] = "E"
-    if agent is not None and agent not in (case.start, case.exit):
-        grid[agent[1]][agent[0]] = "A"
-    rows = [f"{y:>2} " + " ".join(grid[y]) for y in range(N - 1, -1, -1)]
-    rows.append("   " + " ".join(str(x % 10) for x in range(N)))
-    return "\n".join(rows) + "\n"

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections import Counter
 from functools import cache
 from pathlib import Path
 
@@ -21,17 +22,15 @@ import numpy as np
 import pandas as pd
 
 from .cases import get_case
+from .hyper import VARIANTS, variant_label
+from .results import atomic_write
 from .reward import RewardConfig, exposure_field, path_exposure, reward_field
 from .stats import moving_average
-from .tables import CASE_LABELS, VARIANTS, table2
+from .study import FIGURE_VARIANT, PAPER_CASES, WINDOW
+from .tables import CASE_LABELS, table2
 
 __all__ = ["FIGURES", "CAPTIONS", "Results", "draw"]
 
-VARIANT_NAMES = {v: f"{v[0]}-{v[1]}" for v in VARIANTS}
-LABEL = {("vanilla", "vanilla"): "exp$_v$ & S$_v$", ("vanilla", "improvised"):
-         "exp$_v$ & S$_{improv}$", ("partial", "vanilla"): "exp$_{pr}$ & S$_v$",
-         ("partial", "improvised"): "exp$_{pr}$ & S$_{improv}$", ("restricted", "vanilla"):
-         "exp$_r$ & S$_v$", ("restricted", "improvised"): "exp$_r$ & S$_{improv}$"}
 COLOURS = dict(zip(VARIANTS, ["#9e9e9e", "#424242", "#64b5f6", "#0d47a1", "#ef9a9a", "#b71c1c"],
                    strict=True))
 T95 = {1: 12.71, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306,
@@ -41,8 +40,8 @@ T95 = {1: 12.71, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 
 class Results:
     """Read-only view of a workflow output root (``results/`` or ``results/quick/``)."""
 
-    def __init__(self, root, cases_file=None, window: int = 100,
-                 variant: str = "restricted-vanilla"):
+    def __init__(self, root, cases_file=None, window: int = WINDOW,
+                 variant: str = FIGURE_VARIANT):
         self.root, self.cases_file, self.window = Path(root), cases_file, window
         e, s = variant.split("-")
         self.variant = (e, s)
@@ -164,14 +163,12 @@ def _paths_of(runs):
 
 
 def _modal_path(runs):
-    from collections import Counter
-
     c = Counter(tuple(p) for p in _paths_of(runs[runs["greedy_won"].astype(bool)]))
     return list(c.most_common(1)[0][0]) if c else None
 
 
 def _vname(v):
-    return LABEL[v]
+    return variant_label(v, "math")
 
 
 # ------------------------------------------------------------------------------- figures --
@@ -534,7 +531,7 @@ def paths_overview(R: Results, cases):
 
 # --------------------------------------------------------------------------- the catalogue --
 TWO, THREE, STRENGTH = ["case1", "case2"], ["case3", "case4", "case5"], ["v1", "v2", "v3"]
-ALL = TWO + THREE + STRENGTH
+ALL = list(PAPER_CASES)
 FIGURES = {
     "fig2_reward_function": ([], fig2),
     "fig3_two_sources": (TWO, fig3),
@@ -611,16 +608,12 @@ CAPTIONS = {
 
 def caption(name: str, window: int, variant: str) -> str:
     """The report caption of figure ``name`` (plain text)."""
-    from .tables import VARIANT_LABELS
-
     e, s = variant.split("-")
-    return CAPTIONS[name].format(window=window, variant=VARIANT_LABELS[(e, s)][0])
+    return CAPTIONS[name].format(window=window, variant=variant_label((e, s)))
 
 
 def draw(name: str, R: Results, out) -> None:
     """Draw figure ``name`` from ``R`` into the PNG ``out`` (written atomically)."""
-    from .results import atomic_write
-
     cases, fn = FIGURES[name]
     fig = fn(R, cases)
     plt = _plt()

@@ -17,7 +17,7 @@ finding about the paper's set-up, not a bug):
 
 All exposure and reward numbers come from :mod:`raddqn.reward`; nothing is re-derived here.
 Cells are paper-frame ``(x, y)`` tuples in the graph and ``[x, y]`` lists in the results, which
-are plain JSON-serialisable Python objects.
+are plain JSON-serialisable Python objects. ``docs/fidelity.md``, row "ground truth".
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@
 - ``model.pt``: the final online network as an ``nn.Sequential`` state dict
   (``torch.load(path, weights_only=True)``).
 - ``greedy.json``: the final policy's greedy path from S and its returns
-  (:func:`raddqn.train.greedy_summary`).
+  (:func:`raddqn.greedy.greedy_summary`).
 - ``run.json``: configuration, seed, versions, device, wall time, moves and ``status``
   ("complete" or "error" with ``error``); written last.
 - ``checkpoint.pt`` and ``progress.json`` (episodes done, rewritten about every 30 s) while
@@ -29,11 +29,15 @@ import platform
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import torch
+
+from . import __version__
+from .hyper import LOG_COLUMN, LOG_FIELDS
 
 __all__ = ["EPISODE_COLUMNS", "run_dir", "atomic_write", "write_run", "load_episodes",
            "episode_paths", "save_checkpoint", "load_checkpoint", "CHECKPOINT", "PROGRESS",
-           "write_progress", "run_progress", "write_greedy", "regreedy"]
+           "write_progress", "run_progress", "write_greedy"]
 
 EPISODE_COLUMNS = (
     "episode", "steps", "win", "return", "discounted_return", "return_per_step", "epsilon",
@@ -73,8 +77,6 @@ def _write_npz(path: Path, **arrays) -> None:
 
 def episodes_table(logs: np.ndarray) -> str:
     """CSV text of the per-episode log (columns :data:`EPISODE_COLUMNS`)."""
-    from .train import LOG_FIELDS
-
     f = {k: logs[:, i] for i, k in enumerate(LOG_FIELDS)}
     steps = f["steps"]
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -99,8 +101,6 @@ def episodes_table(logs: np.ndarray) -> str:
 
 def load_episodes(directory):
     """``episodes.csv`` of a run as a pandas DataFrame."""
-    import pandas as pd
-
     return pd.read_csv(Path(directory) / "episodes.csv")
 
 
@@ -131,13 +131,12 @@ def _visits(case, cells, types, offsets, first_episode: int) -> tuple[np.ndarray
     return counts.reshape(n, n), by_type.reshape(3, n, n)
 
 
-def write_run(result, hyper, directory, meta: dict) -> None:
-    """Write every file of one finished run (``run.json`` last)."""
-    from .train import greedy_summary
-
+def write_run(result, hyper, directory, meta: dict, greedy: dict | None = None) -> None:
+    """Write every file of one finished run (``run.json`` last); ``greedy`` is its
+    ``greedy.json`` (:func:`raddqn.greedy.greedy_summary`), needed when it completed."""
     d = Path(directory)
     case = result.case
-    steps = result.logs[:, 0].astype(np.int64)
+    steps = result.logs[:, LOG_COLUMN["steps"]].astype(np.int64)
     offsets = np.concatenate([[0], np.cumsum(steps)]).astype(np.int64)
     cells = (result.codes // 4).astype(np.int16)
     types = (result.codes % 4).astype(np.int8)
@@ -150,14 +149,14 @@ def write_run(result, hyper, directory, meta: dict) -> None:
         last_v, _ = _visits(case, cells, types, offsets, n_ep - max(1, n_ep // 10))
         _write_npz(d / "visits.npz", all=all_v, last10=last_v, action_types=by_type)
         atomic_write(d / "model.pt", lambda t: torch.save(result.params, t))
-        write_greedy(d, greedy_summary(result.params, case, hyper, seed=result.spec.seed))
+        write_greedy(d, greedy)
     info = {
         "run": result.spec.name, "case": case.to_dict(), "exploration": result.spec.exploration,
         "sync": result.spec.sync, "seed": result.spec.seed, "hyper": hyper.to_dict(),
         "status": result.status, "error": result.error, "moves": result.moves,
         "episodes": len(steps),
         "versions": {"python": platform.python_version(), "torch": torch.__version__,
-                     "numpy": np.__version__, "raddqn": _version()},
+                     "numpy": np.__version__, "raddqn": __version__},
         **meta,
     }
     _write_text(d / "run.json", json.dumps(info, indent=1) + "\n")
@@ -170,32 +169,9 @@ def write_greedy(directory, greedy: dict) -> None:
     _write_text(Path(directory) / "greedy.json", json.dumps(greedy, indent=1) + "\n")
 
 
-def regreedy(directory) -> dict:
-    """Recompute a finished run's ``greedy.json`` from its ``model.pt`` and ``run.json`` (the
-    trained weights, case and hyperparameters), with the current greedy-walk rule."""
-    from .cases import get_case
-    from .train import Hyper, greedy_summary
-
-    d = Path(directory)
-    info = json.loads((d / "run.json").read_text())
-    if info.get("status") != "complete":
-        raise ValueError(f"{d}: run is not complete")
-    params = torch.load(d / "model.pt", weights_only=True)
-    g = greedy_summary(params, get_case(info["case"]), Hyper.from_dict(info["hyper"]),
-                       seed=int(info["seed"]))
-    write_greedy(d, g)
-    return g
-
-
 def write_progress(directory, episodes: int) -> None:
     """Note how many episodes a run in training has done (read by :func:`run_progress`)."""
     _write_text(Path(directory) / PROGRESS, json.dumps({"episodes": episodes}) + "\n")
-
-
-def _version() -> str:
-    from . import __version__
-
-    return __version__
 
 
 def save_checkpoint(directory, state: dict) -> None:

@@ -16,7 +16,8 @@ Reward modes (``RewardConfig.mode``):
     n / offset - exposure(E) is used there.
 
 In both, exposure(p) = sum_i Gamma * S_i / d(p, s_i)^2 with Euclidean distances in cells
-(inverse-square law); it is infinite on a source cell, which is impassable.
+(inverse-square law); it is infinite on a source cell, which is impassable. Where the paper and
+the release differ: ``docs/fidelity.md``, rows "exit pull", "reward at E".
 """
 
 from __future__ import annotations

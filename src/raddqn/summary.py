@@ -20,8 +20,9 @@ import numpy as np
 import pandas as pd
 
 from .metrics import frechet_many
-from .results import episode_paths
+from .results import atomic_write, episode_paths
 from .stats import convergence_episode, moving_average
+from .study import DNC_LAST_EPISODES, DNC_MIN_WIN_RATE, WINDOW
 
 __all__ = ["KEYS", "summarize_run", "summarize_case", "read_table", "write_table"]
 
@@ -98,8 +99,9 @@ def summarize_run(directory, gt: dict, window: int, dnc_last: int, dnc_win: floa
     return row, ep
 
 
-def summarize_case(run_dirs: Sequence, gt: dict, window: int = 100, dnc_last: int = 500,
-                   dnc_win: float = 0.5) -> tuple[pd.DataFrame, pd.DataFrame]:
+def summarize_case(run_dirs: Sequence, gt: dict, window: int = WINDOW,
+                   dnc_last: int = DNC_LAST_EPISODES, dnc_win: float = DNC_MIN_WIN_RATE,
+                   ) -> tuple[pd.DataFrame, pd.DataFrame]:
     """(runs, episodes) tables of the given run directories of one case."""
     rows, eps = [], []
     for d in run_dirs:
@@ -116,8 +118,6 @@ def read_table(path) -> pd.DataFrame:
 
 def write_table(df: pd.DataFrame, path) -> None:
     """Write a CSV (gzip-compressed when the name ends in .gz) atomically."""
-    from .results import atomic_write
-
     comp = "gzip" if str(path).endswith(".gz") else None
     atomic_write(Path(path), lambda t: df.to_csv(t, index=False, compression=comp,
                                                  float_format="%.10g"))

@@ -20,22 +20,12 @@ import math
 
 import pandas as pd
 
+from .hyper import VARIANTS, variant_label
 from .stats import bootstrap_ci, iqm
+from .study import BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, CONFIDENCE
 
-__all__ = ["VARIANTS", "VARIANT_LABELS", "CASE_LABELS", "METRICS", "table2", "to_markdown",
-           "to_latex", "read_paper_table"]
+__all__ = ["CASE_LABELS", "METRICS", "table2", "to_markdown", "to_latex", "read_paper_table"]
 
-#: the paper's column order
-VARIANTS = [("vanilla", "vanilla"), ("vanilla", "improvised"), ("partial", "vanilla"),
-            ("partial", "improvised"), ("restricted", "vanilla"), ("restricted", "improvised")]
-VARIANT_LABELS = {
-    ("vanilla", "vanilla"): ("exp_v & S_v", r"exp$_{v}$ \& S$_{v}$"),
-    ("vanilla", "improvised"): ("exp_v & S_improv", r"exp$_{v}$ \& S$_{improv}$"),
-    ("partial", "vanilla"): ("exp_pr & S_v", r"exp$_{pr}$ \& S$_{v}$"),
-    ("partial", "improvised"): ("exp_pr & S_improv", r"exp$_{pr}$ \& S$_{improv}$"),
-    ("restricted", "vanilla"): ("exp_r & S_v", r"exp$_{r}$ \& S$_{v}$"),
-    ("restricted", "improvised"): ("exp_r & S_improv", r"exp$_{r}$ \& S$_{improv}$"),
-}
 CASE_LABELS = {"case1": "Case I", "case2": "Case II", "case3": "Case III", "case4": "Case IV",
                "case5": "Case V", "v1": "Case V1", "v2": "Case V2", "v3": "Case V3",
                "release": "release"}
@@ -48,8 +38,8 @@ METRICS = {
 }
 
 
-def table2(runs: pd.DataFrame, metric: str, cases, confidence: float = 0.95,
-           resamples: int = 10000, seed: int = 0) -> pd.DataFrame:
+def table2(runs: pd.DataFrame, metric: str, cases, confidence: float = CONFIDENCE,
+           resamples: int = BOOTSTRAP_RESAMPLES, seed: int = BOOTSTRAP_SEED) -> pd.DataFrame:
     """Long table: one row per (case, exploration, sync) with mean, ci_low, ci_high, iqm,
     n_seeds, dnc_seeds and dnc (more than half of the seeds did not converge)."""
     rows = []
@@ -99,7 +89,7 @@ def to_markdown(t: pd.DataFrame, title: str, definition: str, confidence: float,
                 dnc_rule: str, digits: int = 2) -> str:
     best = _best(t)
     n = sorted(set(t["n_seeds"]))
-    head = "| case | " + " | ".join(VARIANT_LABELS[v][0] for v in VARIANTS) + " |"
+    head = "| case | " + " | ".join(variant_label(v) for v in VARIANTS) + " |"
     sep = "|---" * (len(VARIANTS) + 1) + "|"
 
     def main_cell(case, r):
@@ -127,7 +117,7 @@ def to_latex(t: pd.DataFrame, caption: str, digits: int = 2) -> str:
         return r"\textbf{" + c + "}" if (case, r["exploration"], r["sync"]) in best else c
 
     lines = [r"\begin{table*}[]", r"\resizebox{\linewidth}{!}{", r"\begin{tabular}{@{}c|cccccc@{}}",
-             r"\toprule", " & " + " & ".join(VARIANT_LABELS[v][1] for v in VARIANTS)
+             r"\toprule", " & " + " & ".join(variant_label(v, "latex") for v in VARIANTS)
              + r" \\ \midrule"]
     lines += [" & ".join(row) + r" \\" for row in _grid(t, cell)]
     lines += [r"\bottomrule", r"\end{tabular}}", r"\caption{" + caption + "}", r"\end{table*}"]

@@ -1,0 +1,93 @@
+"""The trained policy's path: the paper's "connect the most visited states", made exact.
+
+After training, the final online network walks greedily from S (argmax of Q over the valid
+moves, at most ``max_moves + 1`` moves). The release has no code for this step; what the walk
+feeds the network is our choice, stated in ``docs/fidelity.md`` (row "greedy path after
+training"). :func:`greedy_summary` is what a run's ``greedy.json`` holds, and :func:`regreedy`
+rewrites that file for a finished run from its saved network (``raddqn regreedy``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import torch
+
+from .cases import Case, get_case
+from .core import GridBatch
+from .hyper import Hyper
+from .qnet import STATE_DICT_NAMES
+from .results import write_greedy
+from .reward import discounted_return
+
+__all__ = ["GREEDY_OBSERVATIONS", "greedy_path", "greedy_summary", "regreedy"]
+
+GREEDY_OBSERVATIONS = ("mean", "noisy", "clean")
+
+
+def greedy_path(params: dict[str, torch.Tensor], case: Case, hyper: Hyper | None = None,
+                observation: str = "mean", generator: torch.Generator | None = None):
+    """The final policy's greedy walk from S: argmax over valid moves, at most max_moves + 1
+    moves. Returns (cells [(x, y)], rewards, won).
+
+    The network only ever saw noisy observations after the first move of an episode (noise
+    U[0, 1/N) on every entry, the release's rule), so the walk feeds it, after its first move:
+    ``mean`` the planes plus the noise's expectation 1/(2N) (default, deterministic), ``noisy``
+    the planes plus a fresh noise draw from ``generator`` (the release's environment), or
+    ``clean`` the planes alone (off the training distribution: in Case III most trained
+    policies then miss the exit while they reach it on the other two)."""
+    if observation not in GREEDY_OBSERVATIONS:
+        raise ValueError(f"observation must be one of {GREEDY_OBSERVATIONS}, got {observation!r}")
+    h = hyper or Hyper()
+    env = GridBatch([case], h.reward_config(), h.max_moves)
+    W = [params[k].double() for k in STATE_DICT_NAMES]
+    path, rewards = [case.start], []
+    x = env.observe()[0].double()  # the first observation of an episode is noise-free
+    while True:
+        h1 = torch.nn.functional.leaky_relu(W[0] @ x + W[1], h.leaky_slope)
+        h2 = torch.nn.functional.leaky_relu(W[2] @ h1 + W[3], h.leaky_slope)
+        q = W[4] @ h2 + W[5]
+        a = q.masked_fill(~env.mask[0], -math.inf).argmax()
+        cell, r, won, fail = env.step(a[None])
+        y, xx = divmod(int(cell[0]), case.grid_size)
+        path.append((xx, y))
+        rewards.append(float(r[0]))
+        if bool(won[0]) or int(fail[0]):
+            return path, rewards, bool(won[0])
+        x = env.observe()[0].double()
+        if observation == "mean":
+            x += 0.5 / case.grid_size
+        elif observation == "noisy":
+            x += torch.rand(x.shape, generator=generator, dtype=torch.float32).double() / case.grid_size
+
+
+def greedy_summary(params: dict[str, torch.Tensor], case: Case, hyper: Hyper | None = None,
+                   seed: int = 0, noisy_walks: int = 20) -> dict:
+    """What ``greedy.json`` holds: the ``mean``-observation greedy path with its returns, and
+    the share of ``noisy_walks`` walks with the release's observation noise (a stream seeded
+    with ``seed``) that reach the exit."""
+    h = hyper or Hyper()
+    path, rewards, won = greedy_path(params, case, h)
+    gen = torch.Generator().manual_seed(seed)
+    noisy = [greedy_path(params, case, h, "noisy", gen)[2] for _ in range(noisy_walks)]
+    return {"path": [list(p) for p in path], "steps": len(rewards), "won": won,
+            "rewards": rewards, "return": float(sum(rewards)),
+            "discounted_return": discounted_return(rewards, h.gamma),
+            "reward_per_step": float(sum(rewards)) / len(rewards), "observation": "mean",
+            "noisy_walks": noisy_walks, "noisy_win_rate": sum(noisy) / noisy_walks}
+
+
+def regreedy(directory) -> dict:
+    """Recompute a finished run's ``greedy.json`` from its ``model.pt`` and ``run.json`` (the
+    trained weights, case and hyperparameters), with the current greedy-walk rule."""
+    d = Path(directory)
+    info = json.loads((d / "run.json").read_text())
+    if info.get("status") != "complete":
+        raise ValueError(f"{d}: run is not complete")
+    params = torch.load(d / "model.pt", weights_only=True)
+    g = greedy_summary(params, get_case(info["case"]), Hyper.from_dict(info["hyper"]),
+                       seed=int(info["seed"]))
+    write_greedy(d, g)
+    return g

@@ -1,0 +1,72 @@
+"""Paper Algorithm 2, "Improvising the update frequency of target network", as pure functions of
+per-run tensors (each unit-tested on its own).
+
+``S_v`` (vanilla) copies the online network into the target network every ``sync_every`` (600,
+Table I) moves. ``S_improv`` (improvised) makes the period depend on the agent's performance:
+with R the win fraction, F = S_f (1 - R); a *fast* update once the move counter passes F when the
+agent is improving, a *slow* one once it passes uf F otherwise. The branches are the release's
+(W < 5, W > 5 and its W = 5 quirk) and F is recomputed rather than compounded by default:
+``docs/fidelity.md``, rows "S_f in Algorithm 2", "improvised branches", "Case V slowness".
+
+The rule has two halves: :func:`improvised_gates` depends only on finished episodes (the
+trainer computes it when an episode ends) and :func:`sync_now` compares the counter with the
+period every move; :func:`sync_decision` is both at once.
+"""
+
+from __future__ import annotations
+
+import torch
+
+from .hyper import Hyper
+
+__all__ = ["sync_decision", "improvised_gates", "sync_now"]
+
+
+def sync_decision(unsynced, improv, episodes_done, wins, rwf, rwf_new_max, win_steps,
+                  steps_hist, steps_total, sf, h: Hyper):
+    """Algorithm 2 as released: which runs update their target network now.
+
+    Returns boolean (R,) tensors ``regular`` (vanilla: every ``sync_every`` moves), ``fast``
+    and ``slow`` (improvised) and the new compounded S_f (only changed with
+    ``compound_sf``). Improvised: nothing until more than ``improv_min_episodes`` episodes,
+    and only while the running win fraction ``rwf`` is below 1. With R the win fraction and
+    F = S_f (1 - R): if W < 5 wins, fast when the counter > F and ``rwf`` is a new maximum,
+    else slow when the counter > uf F; if W > 5, fast also needs the mean steps of the last 5
+    wins below the mean steps of all episodes but the last 10; W = 5 exactly: no update."""
+    F, fast_ok, slow_ok, sf = improvised_gates(improv, episodes_done, wins, rwf, rwf_new_max,
+                                               win_steps, steps_hist, steps_total, sf, h)
+    return (*sync_now(unsynced, improv, F, fast_ok, slow_ok, h), sf)
+
+
+def improvised_gates(improv, episodes_done, wins, rwf, rwf_new_max, win_steps, steps_hist,
+                     steps_total, sf, h: Hyper):
+    """Algorithm 2's episode-level half (see :func:`sync_decision`): the period F per run,
+    whether a fast update may happen (``fast_ok``: improvised, active, rwf < 1, W != 5, rwf a
+    new maximum and, when W > 5, the recent wins shorter than older episodes) and whether a
+    slow one may (``slow_ok``: improvised, active, rwf < 1, W != 5); and S_f, compounded
+    once per call with ``compound_sf`` (so that reading needs a call every move)."""
+    active = improv & (episodes_done > h.improv_min_episodes)
+    R = wins.double() / episodes_done.clamp(min=1)
+    if h.compound_sf:
+        sf = torch.where(active, sf * (1 - R), sf)
+        F = sf
+    else:
+        F = h.sync_every * (1 - R)
+    go = active & (rwf < 1)
+    last_wins = win_steps.mean(1)
+    older = (steps_total - steps_hist.sum(1)) / (
+        episodes_done - h.improv_exclude_last).clamp(min=1)
+    few = go & (wins < h.improv_min_wins)
+    many = go & (wins > h.improv_min_wins)
+    fast_ok = (few | (many & (last_wins < older))) & rwf_new_max
+    return F, fast_ok, few | many, sf
+
+
+def sync_now(unsynced, improv, F, fast_ok, slow_ok, h: Hyper):
+    """Algorithm 2's per-move half (see :func:`sync_decision`): ``regular`` every
+    ``sync_every`` moves for vanilla sync; ``fast`` once the counter passes F; ``slow`` once
+    it passes uf F when no fast update is due."""
+    regular = ~improv & (unsynced % h.sync_every == 0)
+    fast = fast_ok & (unsynced > F)
+    slow = slow_ok & ~fast & (unsynced > h.slowness * F)
+    return regular, fast, slow
