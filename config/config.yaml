@@ -27,9 +27,10 @@ results: results                # root of everything the workflow writes
 # replay 2000, S_f 600, ...). Example of the paper's readings:
 #   hyper: {peek_test: paper, compound_sf: true, reward_mode: paper}
 hyper: {}
-# Per-case overrides on top of `hyper`; the paper used slowness 1 in Case V:
-#   case_hyper: {case5: {slowness: 1.0}}
-case_hyper: {}
+# Per-case overrides on top of `hyper`. The paper (section III-B) took "the parameter m that
+# delays the update frequency" as 1 instead of 2 in Case V: the release's only such factor is
+# Algorithm 2's slow-update factor uf (`slowness`, 2). `case_hyper: {}` is the release's 2.
+case_hyper: {case5: {slowness: 1.0}}
 
 # Training jobs: how runs are grouped into one batched process. Grouping changes no run's
 # numbers (the trainer guarantees it), only how the work is scheduled.

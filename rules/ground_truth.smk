@@ -16,8 +16,9 @@ rule ground_truth:
         "../envs/raddqn.yaml"
     params:
         cases=config["cases_file"],
-        reward=lambda wc: "--reward-mode {0.reward_mode} --n {0.reward_n}".format(
-            case_hyperparameters(wc.case)),
+        # every field of the runs' objective (raddqn.hyper.OBJECTIVE_FIELDS)
+        objective=lambda wc: ("--reward-mode {0.reward_mode} --n {0.reward_n} --gamma {0.gamma} "
+                              "--max-moves {0.max_moves}").format(case_hyperparameters(wc.case)),
     shell:
-        "raddqn ground-truth {wildcards.case} --json --cases {params.cases} {params.reward} "
+        "raddqn ground-truth {wildcards.case} --json --cases {params.cases} {params.objective} "
         "> {output} 2> {log}"

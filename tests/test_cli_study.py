@@ -149,3 +149,25 @@ def test_regreedy_rewrites_greedy_json_from_the_model(tiny, capsys):
     assert json.loads((d / "greedy.json").read_text()) == before
     assert capsys.readouterr().out == (f"1 greedy.json rewritten; {int(before['won'])} greedy "
                                        "paths reach the exit\n")
+
+
+def test_summarize_refuses_a_ground_truth_of_another_objective(tiny, tmp_path, capsys):
+    gt = json.loads((tiny / "case1.json").read_text())
+    assert gt["objective"] == {"reward_mode": "release", "reward_n": 1.0, "gamma": 0.9,
+                               "max_moves": 30}
+    assert main(["ground-truth", "case1", "--json", "--max-moves", "29", "--gamma", "0.8"]) == 0
+    other = json.loads(capsys.readouterr().out)
+    assert other["objective"] == {**gt["objective"], "max_moves": 29, "gamma": 0.8}
+    assert other["dijkstra"]["discounted_return"] != gt["dijkstra"]["discounted_return"]
+    p = tmp_path / "case1.json"
+    p.write_text(json.dumps(other))
+    out = tmp_path / "summary"
+    d = str(tiny / "runs/case1/vanilla-vanilla/seed3007")
+    assert main(["summarize", "--run-dir", d, "--ground-truth", str(p), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "the ground truth of case case1 is for the objective" in err
+    assert not out.exists()
+    for bad in (["--gamma", "1.5"], ["--max-moves", "0"]):
+        assert main(["ground-truth", "case1", *bad]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and bad[0] in err

@@ -2,24 +2,37 @@
 
 from __future__ import annotations
 
+import numpy as np
+import pytest
 import torch
 
-from raddqn.hyper import Hyper
-from raddqn.replay import sample_minibatch, td_target
+from raddqn.hyper import Hyper, RunSpec
+from raddqn.replay import distinct_keys, random_keys, sample_minibatch, td_target
+from raddqn.runner import train_runs
 
 H = Hyper()
 
 
-def test_minibatch_without_replacement_within_filled_slots():
+@pytest.mark.parametrize("M", [H.replay_size, 2048, 2049, 4000])
+def test_minibatch_without_replacement_within_filled_slots(M):
     g = torch.Generator().manual_seed(1)
-    M = H.replay_size
+    keys = distinct_keys(random_keys(g, 64, M, "cpu"), M)
+    assert keys.dtype == (torch.int32 if M <= 2048 else torch.int64)
+    assert int(keys.min()) >= 0  # no overflow
+    assert all(len(set(row)) == M for row in keys.tolist())  # distinct within a draw
+    assert (keys % M == torch.arange(M)).all()
     for count in (31, 500, M):
-        keys = torch.randint(0, 2 ** 20, (64, M), generator=g, dtype=torch.int32) * M
-        keys += torch.arange(M, dtype=torch.int32)
         idx = sample_minibatch(keys, count, 30)
         assert idx.shape == (64, 30)
         assert int(idx.max()) < count
         assert all(len(set(row)) == 30 for row in idx.tolist())
+
+
+def test_a_replay_memory_above_2048_trains():
+    h = Hyper(episodes=150, replay_size=4000)
+    res = train_runs([RunSpec("case1", "restricted", "vanilla", 5)], h)[0]
+    assert res.status == "complete" and res.moves > 2048  # the memory filled past 2048 slots
+    assert np.isfinite(res.logs).all()
 
 
 # -------------------------------------------------------------------------- update rule --

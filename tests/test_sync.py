@@ -13,10 +13,12 @@ T, F_ = True, False
 
 
 # ------------------------------------------------------------------- Algorithm 2 rules --
-def _sync(unsynced, improv, ep, wins, rwf, new_max, last5, older_hist, total, h=H):
+def _sync(unsynced, improv, ep, wins, rwf, new_max, last5, older_hist, total, h=H,
+          entries=None):
     R = len(unsynced)
     return sync_decision(
-        torch.tensor(unsynced), torch.tensor(improv), torch.tensor(ep), torch.tensor(wins),
+        torch.tensor(unsynced), torch.tensor(improv), torch.tensor(ep),
+        torch.tensor(ep if entries is None else entries), torch.tensor(wins),
         torch.tensor(rwf, dtype=torch.float64), torch.tensor(new_max),
         torch.tensor(last5, dtype=torch.float64).reshape(R, 5),
         torch.tensor(older_hist, dtype=torch.float64).reshape(R, 10),

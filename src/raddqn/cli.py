@@ -37,6 +37,7 @@ from .cli_study import add_study_commands
 from .core import render_ascii
 from .ground_truth import ground_truth
 from .hyper import EXPLORATIONS, LOG_COLUMN, RELEASE_SEEDS, SYNCS, Hyper, RunSpec
+from .release_log import format_updates, read_log, replay_sync
 from .results import run_dir
 from .reward import RewardConfig, exposure_field
 from .runner import train_runs
@@ -70,10 +71,15 @@ def cmd_show(args) -> int:
 def cmd_ground_truth(args) -> int:
     case = get_case(args.case, args.cases)
     try:
-        reward = RewardConfig(mode=args.reward_mode, n=args.n)
+        RewardConfig(mode=args.reward_mode, n=args.n)
     except ValueError as e:
         raise UsageError(f"--n {args.n:g}: {e}") from None
-    gt = ground_truth(case, reward)
+    try:
+        hyper = Hyper(reward_mode=args.reward_mode, reward_n=args.n, gamma=args.gamma,
+                      max_moves=args.max_moves)
+    except ValueError as e:
+        raise UsageError(f"--gamma {args.gamma:g} / --max-moves {args.max_moves}: {e}") from None
+    gt = ground_truth(case, hyper)
     if args.json:
         print(json.dumps(gt, indent=1))
         return 0
@@ -174,7 +180,7 @@ def _progress(args, hyper, n_runs):
         if tr.R:  # the runs still training: finished episodes, the current one, recent wins
             real = tr.real
             done += int(tr.ep[real].sum())
-            moves += int((tr.steps_total + tr.env.moves)[real].sum())
+            moves += int(tr.logs[real][..., LOG_COLUMN["steps"]].sum() + tr.env.moves[real].sum())
             last["win"] = f"{tr.win_hist[real].float().mean().item():.2f}"
         bar.update(done - bar.n)
         if not start:
@@ -243,6 +249,17 @@ def _run_name_spec(name: str):
     return _spec(parts[0], variant[0], variant[1], run_seed)
 
 
+def cmd_replay_sync(args) -> int:
+    hyper = _hyper(args)
+    try:
+        updates = replay_sync(read_log(args.log), hyper, args.sync)
+    except ValueError as e:
+        msg = str(e)
+        raise UsageError(msg if msg.startswith(str(args.log)) else f"{args.log}: {msg}") from None
+    print(format_updates(updates), end="")
+    return 0
+
+
 def cmd_train_batch(args) -> int:
     if args.runs_file and args.run:
         raise UsageError("train-batch: give --runs-file or --run, not both")
@@ -306,6 +323,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("case")
     p.add_argument("--json", action="store_true", help="print JSON")
     add_reward_flags(p)
+    p.add_argument("--gamma", type=float, default=Hyper.gamma,
+                   help=f"discount of the optimum's objective (default Table I's {Hyper.gamma})")
+    p.add_argument("--max-moves", type=int, default=Hyper.max_moves,
+                   help="an episode fails after move MAX_MOVES + 1 (default "
+                   f"{Hyper.max_moves})")
     add_cases_flag(p)
     p.set_defaults(func=cmd_ground_truth)
 
@@ -334,6 +356,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="results/runs", help="root of the run directories")
     _train_flags(p)
     p.set_defaults(func=cmd_train_batch)
+
+    p = sub.add_parser(
+        "replay-sync", help="replay Algorithm 2 over a training log (the release's format)",
+        description="Run the trainer's Algorithm 2 rules (and win history) over the episodes "
+        "of LOG (CSV: episode, outcome W/L/WL, moves; other columns ignored) and print one "
+        "CSV row per target update: episode,kind,F,unsynced.")
+    p.add_argument("log", metavar="LOG.csv")
+    p.add_argument("--sync", choices=SYNCS, default="improvised",
+                   help="the update rule replayed (default improvised)")
+    p.add_argument("--hyper", metavar="YAML", help="hyperparameters file (Hyper fields)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="override one hyperparameter, e.g. --set win_history=clean")
+    p.set_defaults(func=cmd_replay_sync, episodes=None)
 
     add_study_commands(sub)
     add_bench_command(sub)

@@ -30,6 +30,7 @@ import numpy as np
 
 from .cases import Case
 from .core import ACTIONS, neighbour_table
+from .hyper import Hyper
 from .reward import (
     RewardConfig,
     discounted_return,
@@ -129,7 +130,8 @@ def _count_paths(dag: nx.DiGraph, s: Cell, e: Cell) -> int:
 
 
 def dijkstra(
-    case: Case, reward: RewardConfig | None = None, gamma: float = 0.9, max_moves: int = 30
+    case: Case, reward: RewardConfig | None = None, gamma: float = Hyper.gamma,
+    max_moves: int = Hyper.max_moves,
 ) -> dict[str, Any]:
     """The paper's ground truth (paper section II-C): the minimum-exposure path by Dijkstra.
 
@@ -242,8 +244,8 @@ HISTORY = 4
 def optimum(
     case: Case,
     reward: RewardConfig | None = None,
-    gamma: float = 0.9,
-    max_moves: int = 30,
+    gamma: float = Hyper.gamma,
+    max_moves: int = Hyper.max_moves,
     node_budget: int = DEFAULT_NODE_BUDGET,
 ) -> dict[str, Any]:
     """The exact optimum of the agent's objective (paper sections II-B-1 to II-B-3).
@@ -379,13 +381,16 @@ def _branch_and_bound(
     return best_path, not out_of_budget, nodes
 
 
-def ground_truth(
-    case: Case, reward: RewardConfig | None = None, gamma: float = 0.9, max_moves: int = 30
-) -> dict[str, Any]:
-    """Both ground truths of a case (paper sections II-B and II-C), JSON-serialisable:
-    ``{"case": id, "dijkstra": dijkstra(...), "optimum": optimum(...)}``."""
+def ground_truth(case: Case, hyper: Hyper | None = None) -> dict[str, Any]:
+    """Both ground truths of a case (paper sections II-B and II-C) for the objective of runs
+    trained with ``hyper`` (its reward, discount and move limit), JSON-serialisable:
+    ``{"case": id, "objective": hyper.objective(), "dijkstra": dijkstra(...),
+    "optimum": optimum(...)}``."""
+    h = hyper or Hyper()
+    reward = h.reward_config()
     return {
         "case": case.id,
-        "dijkstra": dijkstra(case, reward, gamma, max_moves),
-        "optimum": optimum(case, reward, gamma, max_moves),
+        "objective": h.objective(),
+        "dijkstra": dijkstra(case, reward, h.gamma, h.max_moves),
+        "optimum": optimum(case, reward, h.gamma, h.max_moves),
     }

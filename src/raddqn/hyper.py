@@ -28,7 +28,7 @@ if TYPE_CHECKING:  # annotations only: the run types need neither at run time
 
 __all__ = [
     "EXPLORATIONS", "SYNCS", "VARIANTS", "variant_label", "ACTION_TYPES", "LOG_FIELDS",
-    "LOG_COLUMN", "RELEASE_SEEDS", "Hyper", "RunSpec", "RunResult", "TrainingError",
+    "LOG_COLUMN", "RELEASE_SEEDS", "WIN_HISTORIES", "OBJECTIVE_FIELDS", "Hyper", "RunSpec", "RunResult", "TrainingError",
 ]
 
 EXPLORATIONS = ("vanilla", "restricted", "partial")  #: exp_v, exp_r, exp_pr (Algorithm 1)
@@ -40,6 +40,10 @@ _SUBSCRIPT = {"exploration": {"vanilla": "v", "partial": "pr", "restricted": "r"
               "sync": {"vanilla": "v", "improvised": "improv"}}
 ACTION_TYPES = ("random", "model", "converted")  #: the paper's r, nr, p/f
 RELEASE_SEEDS = (3007, 2111, 2010, 412, 1802)  #: the authors' release's five seeds
+WIN_HISTORIES = ("release", "clean")  #: readings of the win history (raddqn.history)
+#: the fields that define the agent's objective (reward, discount, move limit): a ground truth
+#: is comparable with a run only when they agree (raddqn.ground_truth records them)
+OBJECTIVE_FIELDS = ("reward_mode", "reward_n", "gamma", "max_moves")
 
 LOG_FIELDS = (
     "steps", "win", "return", "discounted_return", "epsilon", "n_random", "n_model",
@@ -90,6 +94,9 @@ class Hyper:
     improv_exclude_last: int = 10  #: ... vs all episodes but this many last ones
     slowness: float = 2.0  #: S_improv: slow update when the counter exceeds slowness * F
     compound_sf: bool = False  #: paper's Algorithm 2 box: S_f <- S_f (1 - R) compounded
+    #: how the win history of Algorithms 1 and 2 is kept: "release" (its lag on wins and double
+    #: entries for a win on the last move) or "clean" (see raddqn.history)
+    win_history: str = "release"
     adam_betas: tuple[float, float] = (0.9, 0.999)
     adam_eps: float = 1e-8
     chunk: int = 128  #: ticks per refill of each run's random streams (part of the stream)
@@ -126,6 +133,9 @@ class Hyper:
             raise ValueError("replay_size must exceed batch_size")
         if self.peek_test not in ("release", "paper"):
             raise ValueError(f"peek_test must be 'release' or 'paper', got {self.peek_test!r}")
+        if self.win_history not in WIN_HISTORIES:
+            raise ValueError(f"win_history must be one of {WIN_HISTORIES}, got "
+                             f"{self.win_history!r}")
         RewardConfig(self.reward_mode, self.reward_n)  # validates both
 
     @property
@@ -134,6 +144,10 @@ class Hyper:
 
     def reward_config(self) -> RewardConfig:
         return RewardConfig(mode=self.reward_mode, n=self.reward_n)
+
+    def objective(self) -> dict:
+        """The fields of :data:`OBJECTIVE_FIELDS`: what a ground truth must be solved for."""
+        return {k: getattr(self, k) for k in OBJECTIVE_FIELDS}
 
     def to_dict(self) -> dict:
         d = asdict(self)

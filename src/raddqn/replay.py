@@ -12,12 +12,32 @@ from __future__ import annotations
 
 import torch
 
-__all__ = ["SLOT_FIELDS", "SLOT", "sample_minibatch", "td_target"]
+__all__ = ["SLOT_FIELDS", "SLOT", "KEY_BITS", "key_dtype", "random_keys", "distinct_keys",
+           "sample_minibatch", "td_target"]
 
 #: what a replay slot holds beside s and s' (one float each), in its column order; the
 #: discount is gamma (1 - done) and q_next_max the cached max_a' Q_target(s', a')
 SLOT_FIELDS = ("action", "reward", "discount", "q_next_max")
 SLOT = {name: i for i, name in enumerate(SLOT_FIELDS)}  #: field -> column of a slot
+
+
+KEY_BITS = 20  #: a slot's random key is a uniform integer below 2**KEY_BITS ...
+
+
+def key_dtype(M: int) -> torch.dtype:
+    """... made distinct as key * M + slot: int32 while that fits (M <= 2048), else int64."""
+    return torch.int32 if (2 ** KEY_BITS) * M <= 2 ** 31 else torch.int64
+
+
+def random_keys(gen: torch.Generator, T: int, M: int, device) -> torch.Tensor:
+    """One run's raw keys for T minibatches of a memory of M slots, from its own stream."""
+    return torch.randint(0, 2 ** KEY_BITS, (T, M), generator=gen, device=device,
+                         dtype=key_dtype(M))
+
+
+def distinct_keys(raw: torch.Tensor, M: int) -> torch.Tensor:
+    """``raw * M + slot`` in place: keys distinct within a minibatch draw, in the same order."""
+    return raw.mul_(M).add_(torch.arange(M, device=raw.device, dtype=raw.dtype))
 
 
 def sample_minibatch(keys: torch.Tensor, count: int, batch: int) -> torch.Tensor:

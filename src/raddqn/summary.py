@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .hyper import Hyper
 from .metrics import frechet_many
 from .results import atomic_write, episode_paths
 from .stats import convergence_episode, moving_average
@@ -41,6 +42,11 @@ def summarize_run(directory, gt: dict, window: int, dnc_last: int, dnc_win: floa
         raise ValueError(f"{d}: run status is {info.get('status')!r}: {info.get('error', '')}")
     ep = pd.read_csv(d / "episodes.csv")
     greedy = json.loads((d / "greedy.json").read_text())
+    want = Hyper.from_dict(info["hyper"]).objective()
+    if gt.get("objective") != want:
+        raise ValueError(f"{d}: the ground truth of case {gt.get('case')} is for the objective "
+                         f"{gt.get('objective')}, the run's is {want}: recompute it with "
+                         "raddqn ground-truth (--reward-mode, --n, --gamma, --max-moves)")
     refs = gt["dijkstra"]["paths"] or [gt["dijkstra"]["path"]]
     ep["frechet"] = _frechet_to(episode_paths(d / "trajectories.npz"), refs)
     key = {"case": info["case"]["id"], "exploration": info["exploration"], "sync": info["sync"],

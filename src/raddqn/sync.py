@@ -22,7 +22,7 @@ from .hyper import Hyper
 __all__ = ["sync_decision", "improvised_gates", "sync_now"]
 
 
-def sync_decision(unsynced, improv, episodes_done, wins, rwf, rwf_new_max, win_steps,
+def sync_decision(unsynced, improv, episodes_done, entries, wins, rwf, rwf_new_max, win_steps,
                   steps_hist, steps_total, sf, h: Hyper):
     """Algorithm 2 as released: which runs update their target network now.
 
@@ -33,20 +33,21 @@ def sync_decision(unsynced, improv, episodes_done, wins, rwf, rwf_new_max, win_s
     F = S_f (1 - R): if W < 5 wins, fast when the counter > F and ``rwf`` is a new maximum,
     else slow when the counter > uf F; if W > 5, fast also needs the mean steps of the last 5
     wins below the mean steps of all episodes but the last 10; W = 5 exactly: no update."""
-    F, fast_ok, slow_ok, sf = improvised_gates(improv, episodes_done, wins, rwf, rwf_new_max,
-                                               win_steps, steps_hist, steps_total, sf, h)
+    F, fast_ok, slow_ok, sf = improvised_gates(improv, episodes_done, entries, wins, rwf,
+                                               rwf_new_max, win_steps, steps_hist, steps_total,
+                                               sf, h)
     return (*sync_now(unsynced, improv, F, fast_ok, slow_ok, h), sf)
 
 
-def improvised_gates(improv, episodes_done, wins, rwf, rwf_new_max, win_steps, steps_hist,
-                     steps_total, sf, h: Hyper):
+def improvised_gates(improv, episodes_done, entries, wins, rwf, rwf_new_max, win_steps,
+                     steps_hist, steps_total, sf, h: Hyper):
     """Algorithm 2's episode-level half (see :func:`sync_decision`): the period F per run,
     whether a fast update may happen (``fast_ok``: improvised, active, rwf < 1, W != 5, rwf a
     new maximum and, when W > 5, the recent wins shorter than older episodes) and whether a
     slow one may (``slow_ok``: improvised, active, rwf < 1, W != 5); and S_f, compounded
     once per call with ``compound_sf`` (so that reading needs a call every move)."""
     active = improv & (episodes_done > h.improv_min_episodes)
-    R = wins.double() / episodes_done.clamp(min=1)
+    R = wins.double() / entries.clamp(min=1)
     if h.compound_sf:
         sf = torch.where(active, sf * (1 - R), sf)
         F = sf
@@ -55,7 +56,7 @@ def improvised_gates(improv, episodes_done, wins, rwf, rwf_new_max, win_steps, s
     go = active & (rwf < 1)
     last_wins = win_steps.mean(1)
     older = (steps_total - steps_hist.sum(1)) / (
-        episodes_done - h.improv_exclude_last).clamp(min=1)
+        entries - h.improv_exclude_last).clamp(min=1)
     few = go & (wins < h.improv_min_wins)
     many = go & (wins > h.improv_min_wins)
     fast_ok = (few | (many & (last_wins < older))) & rwf_new_max

@@ -35,9 +35,10 @@ import torch
 from .cases import get_case
 from .core import GridBatch
 from .exploration import choose_action, conversion_allowed, next_epsilon
+from .history import WinHistory, empty_history, record_episodes
 from .hyper import ACTION_TYPES, EXPLORATIONS, LOG_COLUMN, LOG_FIELDS, Hyper, RunResult, RunSpec
 from .qnet import MLP, adam_step, forward, mse_grad
-from .replay import SLOT, SLOT_FIELDS, sample_minibatch, td_target
+from .replay import SLOT, SLOT_FIELDS, distinct_keys, random_keys, sample_minibatch, td_target
 from .sync import improvised_gates, sync_decision, sync_now
 
 __all__ = ["Trainer", "run_generator"]
@@ -107,7 +108,6 @@ class Trainer:
         self.ARQ = torch.zeros(R, M, len(SLOT_FIELDS), dtype=dt, device=dev)
         self.count = 0
         self.ptr = 0
-        self.slot_ids = torch.arange(M, device=dev, dtype=torch.int32)
 
         # episode and run statistics
         z = lambda dtype=torch.long: torch.zeros(R, dtype=dtype, device=dev)  # noqa: E731
@@ -115,15 +115,8 @@ class Trainer:
         self.prev_r = z(dt)
         self.first = torch.ones(R, dtype=torch.bool, device=dev)
         self.eps = torch.full((R,), h.eps_start, dtype=torch.float64, device=dev)
-        self.ep = z()
-        self.wins = z()
-        self.win_hist = torch.zeros(R, h.pr_window, dtype=torch.bool, device=dev)
-        self.rwf = z(torch.float64)  # running win fraction after the last finished episode
-        self.rwf_best = torch.full((R,), -1.0, dtype=torch.float64, device=dev)
-        self.rwf_new_max = torch.zeros(R, dtype=torch.bool, device=dev)
-        self.win_steps = torch.zeros(R, h.improv_last_wins, dtype=torch.float64, device=dev)
-        self.steps_hist = torch.zeros(R, h.improv_exclude_last, dtype=torch.float64, device=dev)
-        self.steps_total = z(torch.float64)
+        # the win history of Algorithms 1 and 2 (raddqn.history), one attribute per field
+        self._set_history(empty_history(R, h, dev))
         self.unsynced = z()
         self.sf = torch.full((R,), float(h.sync_every), dtype=torch.float64, device=dev)
         self.acc = torch.zeros(R, len(LOG_FIELDS), dtype=torch.float64, device=dev)
@@ -160,12 +153,11 @@ class Trainer:
             u.append(torch.rand(T, generator=g, device=self.device, dtype=torch.float64))
             v.append(torch.rand(T, generator=g, device=self.device, dtype=torch.float64))
             noise.append(torch.rand(T, self.D, generator=g, device=self.device, dtype=self.dtype))
-            keys.append(torch.randint(0, 2 ** 20, (T, M), generator=g, device=self.device,
-                                      dtype=torch.int32))
+            keys.append(random_keys(g, T, M, self.device))
         self.t_u = torch.stack(u, 1)  # (T, R)
         self.t_v = torch.stack(v, 1)
         self.t_noise = torch.stack(noise, 1).mul_(1.0 / self.N)  # (T, R, D)
-        self.t_keys = torch.stack(keys, 1).mul_(M).add_(self.slot_ids)  # (T, R, M), distinct
+        self.t_keys = distinct_keys(torch.stack(keys, 1), M)  # (T, R, M)
 
     # ------------------------------------------------------------------------------- tick --
     def tick(self) -> None:
@@ -237,16 +229,17 @@ class Trainer:
         self.sync_F = self.fast_ok = self.slow_ok = None  # none while no lane needs them
         if self.any_improv and not self.h.compound_sf:
             self.sync_F, self.fast_ok, self.slow_ok, _ = improvised_gates(
-                self.improv, self.ep, self.wins, self.rwf, self.rwf_new_max, self.win_steps,
-                self.steps_hist, self.steps_total, self.sf, self.h)
+                self.improv, self.ep, self.entries, self.wins, self.rwf, self.rwf_new_max,
+                self.win_steps, self.steps_hist, self.steps_total, self.sf, self.h)
 
     def _sync(self) -> None:
         h = self.h
         if self.any_improv:
             if h.compound_sf:  # S_f compounds per call: the whole rule, every move
                 regular, fast, slow, self.sf = sync_decision(
-                    self.unsynced, self.improv, self.ep, self.wins, self.rwf, self.rwf_new_max,
-                    self.win_steps, self.steps_hist, self.steps_total, self.sf, h)
+                    self.unsynced, self.improv, self.ep, self.entries, self.wins, self.rwf,
+                    self.rwf_new_max, self.win_steps, self.steps_hist, self.steps_total,
+                    self.sf, h)
             else:  # the gates of the last episode end (:meth:`_gates`)
                 regular, fast, slow = sync_now(self.unsynced, self.improv, self.sync_F,
                                                self.fast_ok, self.slow_ok, h)
@@ -277,22 +270,7 @@ class Trainer:
         self.bad |= e & ~torch.isfinite(a[:, C["loss_sum"]])
         lanes = e.nonzero()[:, 0]
         self.logs[lanes, self.ep[lanes].clamp(max=h.episodes - 1)] = a[lanes]
-        self.ep += e.long()
-        self.wins += (e & won).long()
-        steps = a[:, C["steps"]]
-        # histories: last pr_window outcomes, last wins' steps, last episodes' steps
-        self.win_hist = torch.where(e[:, None], torch.cat([self.win_hist[:, 1:], won[:, None]], 1),
-                                    self.win_hist)
-        self.steps_hist = torch.where(
-            e[:, None], torch.cat([self.steps_hist[:, 1:], steps[:, None]], 1), self.steps_hist)
-        w = e & won
-        self.win_steps = torch.where(
-            w[:, None], torch.cat([self.win_steps[:, 1:], steps[:, None]], 1), self.win_steps)
-        self.steps_total += torch.where(e, steps, 0)
-        rwf = self.wins.double() / self.ep.clamp(min=1)
-        self.rwf = torch.where(e, rwf, self.rwf)
-        self.rwf_new_max = torch.where(e, rwf > self.rwf_best, self.rwf_new_max)
-        self.rwf_best = torch.where(e, torch.maximum(self.rwf_best, rwf), self.rwf_best)
+        self._set_history(record_episodes(self._history(), e, won, a[:, C["steps"]], h))
         self.eps = torch.where(e, next_epsilon(self.eps, h), self.eps)
         self.allowed = conversion_allowed(self.expl, self.ep, self.win_hist, h)
         self._gates()
@@ -305,6 +283,13 @@ class Trainer:
         if bool(done.any()):
             self._flush()
             self._retire(done)
+
+    def _history(self) -> WinHistory:
+        return WinHistory(*(getattr(self, f) for f in WinHistory._fields))
+
+    def _set_history(self, hs: WinHistory) -> None:
+        for f, v in zip(WinHistory._fields, hs, strict=True):
+            setattr(self, f, v)
 
     def _flush(self) -> None:
         """Move the per-move codes recorded since the last flush to the CPU."""
@@ -345,8 +330,7 @@ class Trainer:
 
     _PARAMS = ("P", "P_target", "G", "m", "v")
     _LANE = ("expl", "improv", "S", "S2", "ARQ",
-             "obs", "prev_r", "first", "eps", "ep", "wins", "win_hist", "rwf", "rwf_best",
-             "rwf_new_max", "win_steps", "steps_hist", "steps_total", "unsynced", "sf", "acc",
+             "obs", "prev_r", "first", "eps", *WinHistory._fields, "unsynced", "sf", "acc",
              "disc", "logs", "bad")
     _ENV = ("pos", "visited", "moves", "mask")
 
