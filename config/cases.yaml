@@ -4,7 +4,9 @@
 # S = start (entry), E = exit. The authors' release indexes cells (row, col) = (y, x).
 #
 # Each case: title, sources [{name, pos: [x, y], strength}], provenance; optional grid_size,
-# start, exit (otherwise from `defaults`). Strength is S_i in eq. 2 (Gamma * S_i / R^2).
+# start, exit (otherwise from `defaults`) and screened (true: the layout was chosen by a
+# training screen for agreeing with the paper, so agreement there is not independent
+# evidence). Strength is S_i in eq. 2 (Gamma * S_i / R^2).
 defaults:
   grid_size: 10
   start: [0, 9]
@@ -36,6 +38,7 @@ cases:
       - {name: S1, pos: [0, 7], strength: 7.5}
       - {name: S2, pos: [1, 0], strength: 5}
       - {name: S3, pos: [0, 4], strength: 5}
+    screened: true
     provenance: >-
       Reconstructed, and chosen by training: positions are only in the paper's missing Fig. 4a.
       The text (section III-B-1) says one source of relatively higher strength sits close to S,
@@ -57,6 +60,7 @@ cases:
       - {name: S1, pos: [4, 1], strength: 5}
       - {name: S2, pos: [6, 2], strength: 5}
       - {name: S3, pos: [7, 0], strength: 5}
+    screened: true
     provenance: >-
       Reconstructed, and chosen by training: positions are only in the paper's missing Fig. 4b.
       The text (section III-B-1) says the area near E has high exposure and the area near S low

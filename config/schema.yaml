@@ -61,6 +61,6 @@ properties:
   reference: {type: string}
   figures_dir: {type: string, minLength: 1}
   figure_variant:
-    enum: [vanilla-vanilla, vanilla-improvised, restricted-vanilla, restricted-improvised,
+    enum: [best, vanilla-vanilla, vanilla-improvised, restricted-vanilla, restricted-improvised,
            partial-vanilla, partial-improvised]
   paper_tolerance: {type: number, exclusiveMinimum: 0}

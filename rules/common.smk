@@ -49,7 +49,7 @@ def _typed(v):
     return t if t is None or isinstance(t, (int, float, bool)) else v
 
 
-for _k in ("seeds", "hyper", "case_hyper"):
+for _k in ("seeds", "hyper", "case_hyper", "dnc", "bootstrap"):
     if isinstance(config.get(_k), (list, dict)):
         config[_k] = _typed(config[_k])
 # the study's keys that the config file leaves out take the package's defaults (a mapping such

@@ -36,6 +36,7 @@ rule table2:
 rule paper_comparison:
     input:
         runs=f"{ROOT}/summary/runs.csv",
+        episodes=f"{ROOT}/summary/episodes.csv.gz",
         table=f"{ROOT}/table2.csv",
         paper="config/paper/table2.csv",
         ground_truth=expand(f"{ROOT}/ground_truth/{{case}}.json", case=CASES),
@@ -54,9 +55,10 @@ rule paper_comparison:
     params:
         cases=config["cases_file"],
     shell:
-        "raddqn compare --runs {input.runs} --table {input.table} --paper {input.paper} "
-        "--ground-truth {input.ground_truth} --confidence {config[bootstrap][confidence]} "
-        "--cases {params.cases} --out {output} > {log} 2>&1"
+        "raddqn compare --runs {input.runs} --episodes {input.episodes} --table {input.table} "
+        "--paper {input.paper} --ground-truth {input.ground_truth} --window {config[window]} "
+        "--confidence {config[bootstrap][confidence]} --resamples {config[bootstrap][resamples]} "
+        "--seed {config[bootstrap][seed]} --cases {params.cases} --out {output} > {log} 2>&1"
 
 
 rule fidelity_table:

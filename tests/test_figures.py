@@ -13,7 +13,7 @@ import pytest
 
 from raddqn.cli import main
 from raddqn.figures import ALL, FIGURES, Results, _best_variant, _turns, optimality_gap
-from raddqn.hyper import VARIANTS
+from raddqn.hyper import VARIANTS, variant_label
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -110,3 +110,70 @@ def test_one_figure_target_needs_only_its_cases(tmp_path):
     p = subprocess.run([snakemake, "-n", "--cores", "2", "all", *where], cwd=REPO,
                        capture_output=True, text=True, timeout=300)
     assert set(re.findall(r"wildcards: name=(\w+)", p.stdout)) == set(FIGURES)
+
+
+def _titles(fig):
+    return [ax.get_title() for ax in fig.axes]
+
+
+def test_single_variant_figures_show_the_best_converged_variant_and_say_so(tree):
+    from raddqn.figures import fig5, fig6
+
+    R = Results(tree, window=5)
+    for cid in ("case3", "v1"):
+        v, dnc = R.representative(cid)
+        assert (v, dnc) == _best_variant(R.runs(cid), cid)
+    fixed = Results(tree, window=5, variant="vanilla-improvised")
+    assert fixed.representative("case3")[0] == ("vanilla", "improvised")
+    titles = _titles(fig5(R, ["case3"]))
+    v, _ = R.representative("case3")
+    assert any(variant_label(v, "math") in t and "seeds reach E" in t for t in titles)
+    fig = fig6(R, ["v1", "v2"])
+    texts = [t.get_text() for ax in fig.axes for t in ax.texts]
+    assert "S1 (100)" in texts and "S2 (5)" in texts  # v2's sources with their strengths
+    assert all("seeds reach E" in t for t in _titles(fig)[:2])
+
+
+def test_compare_figures_dash_improvised_sync_and_mark_dnc(tree):
+    from raddqn.figures import compare_winmoves
+
+    R = Results(tree, window=5)
+    fig = compare_winmoves(R, ["case1"])
+    top, bottom = fig.axes[0], fig.axes[1]
+    lines = {ln.get_label(): ln for ln in top.get_lines() if not ln.get_label().startswith("_")}
+    for e, s in VARIANTS:
+        ln = next(ln for lab, ln in lines.items() if lab.startswith(variant_label((e, s), "math")))
+        assert ln.get_linestyle() == ("--" if s == "improvised" else "-")
+    t = pd.read_csv(tree / "summary" / "case1" / "runs.csv")
+    if t["dnc"].all():  # on 20 episodes every run is DNC: every legend entry says so
+        assert all(lab.endswith("(DNC)") for lab in lines)
+    for coll in top.collections:  # win-rate bands stay within 0-100 %
+        for path in coll.get_paths():
+            y = path.vertices[:, 1]
+            assert y.min() >= 0 and y.max() <= 100
+    assert bottom.get_xlabel() == "index of the winning episode" or bottom.texts
+
+
+def test_case_v_frechet_figure_draws_each_tied_path(tree):
+    from raddqn.figures import frechet_fig
+
+    eps = pd.read_csv(tree / "summary" / "case5" / "episodes.csv.gz")
+    assert {"frechet_path1", "frechet_path2"} <= set(eps.columns)
+    assert np.allclose(eps[["frechet_path1", "frechet_path2"]].min(axis=1), eps["frechet"])
+    runs = pd.read_csv(tree / "summary" / "case5" / "runs.csv")
+    assert runs[["late_near_path1", "late_near_path2"]].notna().all().all()
+    fig = frechet_fig(Results(tree, window=5), ["case5"])
+    labels = {t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().texts}
+    assert labels == {"to Dijkstra path 1", "to Dijkstra path 2"}
+    assert "frechet_path1" not in pd.read_csv(tree / "summary" / "case1" / "episodes.csv.gz")
+
+
+def test_an_empty_panel_says_why(tree):
+    from raddqn.figures import _winsteps
+
+    plt = __import__("raddqn.figures", fromlist=["_plt"])._plt()
+    fig, ax = plt.subplots()
+    ep = pd.read_csv(tree / "summary" / "case1" / "episodes.csv.gz").assign(win=0)
+    _winsteps(ax, ep, Results(tree).gt("case1"), 5)
+    assert [t.get_text() for t in ax.texts] == ["no seed won an episode"]
+    plt.close(fig)

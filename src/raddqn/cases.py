@@ -26,7 +26,7 @@ __all__ = [
     "load_catalogue",
 ]
 
-_CASE_KEYS = {"title", "sources", "provenance", "grid_size", "start", "exit"}
+_CASE_KEYS = {"title", "sources", "provenance", "grid_size", "start", "exit", "screened"}
 _REQUIRED_CASE_KEYS = {"title", "sources", "provenance"}
 _DEFAULT_KEYS = {"grid_size", "start", "exit"}
 _SOURCE_KEYS = {"name", "pos", "strength"}
@@ -55,6 +55,9 @@ class Case:
     exit: tuple[int, int]
     sources: tuple[Source, ...]
     provenance: str = ""
+    #: the layout was chosen by a training screen for agreeing with the paper's results, so
+    #: that agreement is not independent evidence (the paper comparison says so)
+    screened: bool = False
 
     @property
     def n_sources(self) -> int:
@@ -75,6 +78,7 @@ class Case:
                 {"name": s.name, "pos": list(s.pos), "strength": s.strength} for s in self.sources
             ],
             "provenance": self.provenance,
+            **({"screened": True} if self.screened else {}),
         }
 
 
@@ -186,7 +190,11 @@ def case_from_dict(
             raise ctx.fail(f"{f}.pos", f"{list(pos)} is already taken by {taken[pos]}")
         taken[pos] = f"source {s['name']}"
         sources.append(Source(s["name"], pos, float(s["strength"])))
-    return Case(case_id, d["title"], n, start, exit_, tuple(sources), d["provenance"].strip())
+    screened = d.get("screened", False)
+    if not isinstance(screened, bool):
+        raise ctx.fail("screened", f"expected true or false, got {screened!r}")
+    return Case(case_id, d["title"], n, start, exit_, tuple(sources), d["provenance"].strip(),
+                screened)
 
 
 def load_catalogue(path: str | os.PathLike | None = None) -> dict[str, Case]:

@@ -26,6 +26,7 @@ from .fidelity import default_fidelity_path, load_fidelity, to_csv
 from .fidelity import to_markdown as fidelity_markdown
 from .figures import FIGURES, Results, draw
 from .greedy import regreedy
+from .hyper import EXPLORATIONS, SYNCS, VARIANTS
 from .results import atomic_write, run_progress
 from .study import (
     BOOTSTRAP_RESAMPLES,
@@ -44,9 +45,9 @@ from .tables import METRICS, read_paper_table, table2, to_latex, to_markdown
 __all__ = ["add_study_commands"]
 
 
-def _csv(path):
+def _csv(path, usecols=None):
     try:
-        return pd.read_csv(path, comment="#")
+        return pd.read_csv(path, comment="#", usecols=usecols)
     except FileNotFoundError:
         raise UsageError(f"{path}: no such file") from None
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as e:
@@ -127,7 +128,16 @@ def cmd_compare(args) -> int:
         raise UsageError(f"{args.paper}: no such file")
     paper = read_paper_table(args.paper)
     gts = _ground_truths(args.ground_truth, args.cases)
-    text = paper_comparison(runs, t, paper, gts, args.confidence)
+    episodes = None
+    if args.episodes:
+        cols = ["case", "exploration", "sync", "seed", "episode", "return_per_step"]
+        try:
+            episodes = _csv(args.episodes, usecols=cols)
+        except ValueError as e:  # pandas: usecols not found
+            raise UsageError(f"{args.episodes}: {str(e).splitlines()[0]}") from None
+    screened = [c for c in t["case"].unique() if get_case(c, args.cases).screened]
+    text = paper_comparison(runs, t, paper, gts, args.confidence, episodes, args.window,
+                            screened, args.resamples, args.seed)
     atomic_write(Path(args.out), lambda p: Path(p).write_text(text))
     return 0
 
@@ -180,8 +190,10 @@ def cmd_fidelity(args) -> int:
 def cmd_figure(args) -> int:
     if args.name not in FIGURES:
         raise UsageError(f"figure: unknown figure {args.name!r} (one of {', '.join(FIGURES)})")
-    if args.variant.count("-") != 1:
-        raise UsageError(f"--variant {args.variant}: expected EXPLORATION-SYNC")
+    e, _, s = args.variant.partition("-")
+    if args.variant != "best" and (e not in EXPLORATIONS or s not in SYNCS):
+        raise UsageError(f"--variant {args.variant}: expected best or EXPLORATION-SYNC (one of "
+                         f"{', '.join(f'{x}-{y}' for x, y in VARIANTS)})")
     try:
         draw(args.name, Results(args.results, args.cases, args.window, args.variant), args.out)
     except FileNotFoundError as e:
@@ -286,7 +298,12 @@ def add_study_commands(sub) -> None:
     p.add_argument("--table", required=True, metavar="CSV", help="our table2.csv")
     p.add_argument("--paper", default="config/paper/table2.csv", metavar="CSV")
     p.add_argument("--ground-truth", nargs="+", required=True, metavar="JSON")
+    p.add_argument("--episodes", metavar="CSV",
+                   help="the summary's episodes.csv.gz (for the convergence-speed claim)")
+    window_flag(p)
     p.add_argument("--confidence", type=probability, default=CONFIDENCE)
+    p.add_argument("--resamples", type=positive_int, default=BOOTSTRAP_RESAMPLES)
+    p.add_argument("--seed", type=int, default=BOOTSTRAP_SEED, help="bootstrap seed")
     p.add_argument("--out", default="results/paper_comparison.md")
     add_cases_flag(p)
     p.set_defaults(func=cmd_compare)
@@ -306,7 +323,8 @@ def add_study_commands(sub) -> None:
     p.add_argument("--out", required=True, metavar="PNG")
     window_flag(p)
     p.add_argument("--variant", default=FIGURE_VARIANT,
-                   help=f"the variant single-variant figures show (default {FIGURE_VARIANT})")
+                   help="the variant single-variant figures show: best (each case's best "
+                   f"non-DNC variant of Table II) or EXPLORATION-SYNC (default {FIGURE_VARIANT})")
     add_cases_flag(p)
     p.set_defaults(func=cmd_figure)
 

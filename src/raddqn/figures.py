@@ -31,8 +31,16 @@ from .tables import CASE_LABELS, table2
 
 __all__ = ["FIGURES", "CAPTIONS", "Results", "draw"]
 
-COLOURS = dict(zip(VARIANTS, ["#9e9e9e", "#424242", "#64b5f6", "#0d47a1", "#ef9a9a", "#b71c1c"],
-                   strict=True))
+#: one colour per exploration; S_v solid, S_improv dashed (training-compare figures)
+EXPLORATION_COLOURS = {"vanilla": "#616161", "partial": "#1565c0", "restricted": "#c62828"}
+SYNC_STYLES = {"vanilla": "-", "improvised": "--"}
+COLOURS = {v: EXPLORATION_COLOURS[v[0]] for v in VARIANTS}
+#: the paths, drawn alike in every figure: Dijkstra (tied paths: solid, dashed, dotted), the
+#: certified optimum of the agent's objective, the trained greedy path
+DIJKSTRA = {"color": "cyan"}
+DIJKSTRA_STYLES = ("-", "--", ":")
+OPTIMUM = {"color": "lime", "ls": "--"}
+TRAINED = {"color": "black", "ls": "--"}  # with a white outline, visible on dark and light cells
 T95 = {1: 12.71, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306,
        9: 2.262, 10: 2.228}
 
@@ -43,8 +51,28 @@ class Results:
     def __init__(self, root, cases_file=None, window: int = WINDOW,
                  variant: str = FIGURE_VARIANT):
         self.root, self.cases_file, self.window = Path(root), cases_file, window
-        e, s = variant.split("-")
-        self.variant = (e, s)
+        #: None: each case's Table II best; else one (exploration, sync) for every case
+        self.variant = None if variant == "best" else tuple(variant.split("-"))
+
+    def representative(self, cid) -> tuple[tuple[str, str], bool]:
+        """The variant a single-variant figure shows for ``cid`` and whether it is DNC: the
+        configured one, or Table II's best non-DNC variant (only when every variant is DNC,
+        the best of those, said so in the title)."""
+        if self.variant is not None:
+            t = table2(self.runs(cid), "mean_reward_per_step", [cid], resamples=10)
+            row = t[(t["exploration"] == self.variant[0]) & (t["sync"] == self.variant[1])]
+            return self.variant, bool(len(row) and row["dnc"].iloc[0])
+        return _best_variant(self.runs(cid), cid)
+
+    def variant_title(self, cid, variant=None) -> str:
+        """"exp_r & S_v, 4/5 seeds reach E" (", DNC" when it did not converge)."""
+        v, dnc = (variant, None) if variant is not None else self.representative(cid)
+        sel = _sel(self.runs(cid), v)
+        if dnc is None:
+            t = table2(self.runs(cid), "mean_reward_per_step", [cid], resamples=10)
+            dnc = bool(_sel(t, v)["dnc"].any())
+        return (f"{_vname(v)}, {int(sel['greedy_won'].astype(bool).sum())}/{len(sel)} seeds "
+                f"reach E{', DNC' if dnc else ''}")
 
     def case(self, cid):
         return get_case(cid, self.cases_file)
@@ -95,12 +123,26 @@ def _grid_axes(ax, n):
     ax.set_aspect("equal")
 
 
-def _marks(ax, case, colour="white"):
+def _marks(ax, case, colour="white", strengths=False):
     for (x, y), t in ((case.start, "S"), (case.exit, "E")):
         ax.text(x, y, t, ha="center", va="center", fontsize=11, fontweight="bold", color=colour,
                 bbox={"boxstyle": "round,pad=0.15", "fc": "black", "alpha": 0.5, "lw": 0})
     for s in case.sources:
         ax.plot(*s.pos, marker="*", ms=13, color="yellow", mec="black", mew=0.8, ls="none")
+        if strengths:
+            ax.annotate(f"{s.name} ({s.strength:g})", s.pos, xytext=(0, -13),
+                        textcoords="offset points", ha="center", fontsize=7, color="black",
+                        bbox={"boxstyle": "round,pad=0.12", "fc": "yellow", "alpha": 0.85,
+                              "lw": 0})
+
+
+def _no_data(ax, text):
+    """Say in words why a panel is empty."""
+    ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", fontsize=9,
+            wrap=True, bbox={"fc": "white", "ec": "0.6"})
+    if not ax.images:  # no field under it: no axis scale either
+        ax.set_xticks([])
+        ax.set_yticks([])
 
 
 def _field(ax, fig, case, values, label, log=True, cmap="magma", vmin=None, vmax=None):
@@ -125,22 +167,54 @@ def _exposure(ax, fig, case):
     return _field(ax, fig, case, exposure_field(case), "exposure Σ S$_i$/d$^2$ (a.u.)")
 
 
-def _path(ax, path, **kw):
+def _path(ax, path, outline=False, **kw):
+    from matplotlib import patheffects
+
     p = np.asarray(path)
     style = {"marker": "o", "ms": 3.5, "lw": 1.6, **kw}
+    if outline:  # a white rim keeps a dark line visible on dark cells
+        style["path_effects"] = [patheffects.withStroke(linewidth=style["lw"] + 1.8,
+                                                        foreground="white")]
     ax.plot(p[:, 0], p[:, 1], **style)
 
 
-def _band(ax, curves: np.ndarray, x=None, label=None, colour=None, lw=1.4):
-    """Mean over rows with a 95 % t-interval band (rows are seeds)."""
+def _ground_truth_paths(ax, gt, dijkstra_label="Dijkstra path"):
+    """The Dijkstra path(s) and, where it differs from them, the certified optimum."""
+    paths = gt["dijkstra"]["paths"] or [gt["dijkstra"]["path"]]
+    for i, p in enumerate(paths):
+        _path(ax, p, **DIJKSTRA, ls=DIJKSTRA_STYLES[i % 3],
+              label=dijkstra_label + (f" {i + 1}" if len(paths) > 1 else ""))
+    opt = gt["optimum"]["path"]
+    if all(list(map(list, opt)) != list(map(list, p)) for p in paths):
+        _path(ax, opt, **OPTIMUM, ms=2.5, label="certified optimum (agent's objective)")
+
+
+def _band(ax, curves: np.ndarray, x=None, label=None, colour=None, lw=1.4, ls="-",
+          clip=None, alpha=0.2):
+    """Mean over rows with a 95 % t-interval band (rows are seeds), clipped to ``clip``."""
     curves = np.atleast_2d(curves)
     x = np.arange(1, curves.shape[1] + 1) if x is None else x
     mean = np.nanmean(curves, 0)
-    ax.plot(x, mean, label=label, color=colour, lw=lw)
+    ax.plot(x, mean, label=label, color=colour, lw=lw, ls=ls,
+            marker="." if len(x) <= 3 else None)  # a curve of one point stays visible
     n = curves.shape[0]
     if n > 1:
         half = T95.get(n - 1, 1.96) * np.nanstd(curves, 0, ddof=1) / math.sqrt(n)
-        ax.fill_between(x, mean - half, mean + half, color=colour, alpha=0.2, lw=0)
+        lo, hi = mean - half, mean + half
+        if clip is not None:
+            lo, hi = np.clip(lo, *clip), np.clip(hi, *clip)
+        ax.fill_between(x, lo, hi, color=colour, alpha=alpha, lw=0)
+
+
+def _fit_to_lines(ax, pad=0.08):
+    """Y limits that show every line (the means and reference lines) in full; a wide band of
+    few seeds then runs off the axes instead of squashing the curves."""
+    ys = [np.asarray(ln.get_ydata(), dtype=float) for ln in ax.get_lines()]
+    ys = np.concatenate([y[np.isfinite(y)] for y in ys if y.size]) if ys else np.zeros(0)
+    if ys.size:
+        lo, hi = float(ys.min()), float(ys.max())
+        span = hi - lo or 1.0
+        ax.set_ylim(lo - pad * span, hi + pad * span)
 
 
 def _per_seed(ep: pd.DataFrame, column: str, window: int, scale=1.0) -> np.ndarray:
@@ -199,14 +273,20 @@ def fig2(R: Results, cases):
     return fig
 
 
+def _variant_label_line(R, cid, v):
+    """A curve's legend entry: the variant, "DNC" when it did not converge."""
+    t = table2(R.runs(cid), "mean_reward_per_step", [cid], resamples=10)
+    return _vname(v) + (" (DNC)" if bool(_sel(t, v)["dnc"].any()) else "")
+
+
 def fig3(R: Results, cases):
     plt = _plt()
-    fig, axes = plt.subplots(len(cases), 3, figsize=(14, 4.3 * len(cases)), squeeze=False)
+    fig, axes = plt.subplots(len(cases), 3, figsize=(15, 4.4 * len(cases)), squeeze=False)
     for row, cid in zip(axes, cases, strict=True):
         case, gt = R.case(cid), R.gt(cid)
+        v, _ = R.representative(cid)
         _exposure(row[0], fig, case)
-        for i, p in enumerate(gt["dijkstra"]["paths"] or [gt["dijkstra"]["path"]]):
-            _path(row[0], p, color="cyan", label="Dijkstra path" if i == 0 else None)
+        _ground_truth_paths(row[0], gt)
         if cid == "case2":
             n = case.grid_size
             wall = [(x, n - 1) for x in range(n)] + [(n - 1, y) for y in range(n - 2, -1, -1)]
@@ -215,62 +295,67 @@ def fig3(R: Results, cases):
         _marks(row[0], case)
         row[0].legend(loc="lower left", fontsize=7)
         row[0].set_title(f"(a) {CASE_LABELS[cid]}: exposure and ground truth")
-        _density(row[1], fig, R, cid)
-        ep = _sel(R.episodes(cid), R.variant)
-        _band(row[2], _per_seed(ep, "return_per_step", R.window), label=_vname(R.variant),
-              colour="#b71c1c")
+        _density(row[1], fig, R, cid, v)
+        ep = _sel(R.episodes(cid), v)
+        _band(row[2], _per_seed(ep, "return_per_step", R.window), label=_vname(v),
+              colour=COLOURS[v])
         _gt_line(row[2], gt["dijkstra"]["reward_per_step"])
+        _fit_to_lines(row[2])
         row[2].set_xlabel("episode")
         row[2].set_ylabel(f"reward per step (moving average, {R.window} episodes)")
-        row[2].set_title(f"(c) {CASE_LABELS[cid]}: average reward per step")
+        row[2].set_title(f"(c) {CASE_LABELS[cid]}: average reward per step\n"
+                         f"{R.variant_title(cid, v)}")
         row[2].legend(fontsize=7)
     fig.tight_layout()
     return fig
 
 
-def _density(ax, fig, R, cid):
+def _density(ax, fig, R, cid, variant):
     case = R.case(cid)
-    v = R.visits(cid, R.variant)
+    v = R.visits(cid, variant)
     _field(ax, fig, case, np.where(v > 0, v, np.nan), "visits (all episodes, all seeds)",
            cmap="viridis")
     n = case.grid_size
     xs = np.arange(n)
     if np.nanmax(v) > 0:
-        ax.contour(xs, xs, np.log10(v + 1), levels=6, colors="white", linewidths=0.6)
+        level = np.log10(v + 1)
+        for src in case.sources:  # a source cell is never visited: no contour around it
+            level[src.pos[1], src.pos[0]] = np.nan
+        ax.contour(xs, xs, np.ma.masked_invalid(level), levels=6, colors="white",
+                   linewidths=0.6)
     _marks(ax, case)
-    ax.set_title(f"(b) {CASE_LABELS[cid]}: visit density, {_vname(R.variant)}")
+    ax.set_title(f"(b) {CASE_LABELS[cid]}: visit density\n{R.variant_title(cid, variant)}")
 
 
 def fig4(R: Results, cases):
     plt = _plt()
-    fig, axes = plt.subplots(len(cases), 2, figsize=(10, 4.3 * len(cases)), squeeze=False)
+    fig, axes = plt.subplots(len(cases), 2, figsize=(10.5, 4.5 * len(cases)), squeeze=False)
     for row, cid in zip(axes, cases, strict=True):
         case, gt = R.case(cid), R.gt(cid)
         _exposure(row[0], fig, case)
-        paths = gt["dijkstra"]["paths"] or [gt["dijkstra"]["path"]]
-        for i, p in enumerate(paths):
-            _path(row[0], p, color=["cyan", "lime", "white"][i % 3],
-                  ls=["-", "--", ":"][i % 3], label=f"Dijkstra path {i + 1}")
+        _ground_truth_paths(row[0], gt)
         _marks(row[0], case)
         row[0].legend(loc="lower left", fontsize=7)
         row[0].set_title(f"(a) {CASE_LABELS[cid]}: exposure and ground truth")
-        _density(row[1], fig, R, cid)
+        _density(row[1], fig, R, cid, R.representative(cid)[0])
     fig.tight_layout()
     return fig
 
 
 def fig5(R: Results, cases):
     plt = _plt()
-    fig, axes = plt.subplots(len(cases), 3, figsize=(15, 3.6 * len(cases)), squeeze=False)
+    fig, axes = plt.subplots(len(cases), 3, figsize=(15, 3.8 * len(cases)), squeeze=False)
     for row, cid in zip(axes, cases, strict=True):
         gt = R.gt(cid)
-        ep = _sel(R.episodes(cid), R.variant)
-        _band(row[0], _per_seed(ep, "return", R.window), label=_vname(R.variant),
-              colour="#b71c1c")
+        v, _ = R.representative(cid)
+        ep = _sel(R.episodes(cid), v)
+        _band(row[0], _per_seed(ep, "return", R.window), label=_vname(v), colour=COLOURS[v])
         _gt_line(row[0], gt["dijkstra"]["return"])
+        _fit_to_lines(row[0])
         row[0].set_ylabel(f"return per episode (moving avg, {R.window})")
-        row[0].set_title(f"(a) {CASE_LABELS[cid]}: cumulative reward")
-        _wins(row[1], ep, R, f"(b) {CASE_LABELS[cid]}: % of wins")
+        row[0].set_title(f"(a) {CASE_LABELS[cid]}: cumulative reward\n"
+                         f"{R.variant_title(cid, v)}")
+        _wins(row[1], ep, R, f"(b) {CASE_LABELS[cid]}: % of wins", v)
         _winsteps(row[2], ep, gt, R.window)
         row[2].set_title(f"(c) {CASE_LABELS[cid]}: steps of winning episodes")
         row[0].set_xlabel("episode")
@@ -279,8 +364,9 @@ def fig5(R: Results, cases):
     return fig
 
 
-def _wins(ax, ep, R, title):
-    _band(ax, _per_seed(ep, "win", R.window, 100.0), colour="#0d47a1", label=_vname(R.variant))
+def _wins(ax, ep, R, title, variant):
+    _band(ax, _per_seed(ep, "win", R.window, 100.0), colour=COLOURS[variant],
+          label=_vname(variant), clip=(0, 100))
     ax.set_ylim(-2, 102)
     ax.set_xlabel("episode")
     ax.set_ylabel(f"wins (%, moving avg, {R.window})")
@@ -291,11 +377,18 @@ def _wins(ax, ep, R, title):
 def _winsteps(ax, ep, gt, window):
     from matplotlib.ticker import MaxNLocator
 
+    drawn = 0
     for seed, g in ep.groupby("seed"):
-        w = g[g["win"] == 1]["steps"].to_numpy()
+        w = g[g["win"] == 1].sort_values("episode")["steps"].to_numpy()
+        if not len(w):
+            continue
+        drawn += 1
         i = np.arange(1, len(w) + 1)
         (line,) = ax.plot(i, moving_average(w, window), lw=1.3, label=f"seed {seed}")
         ax.plot(i, w, lw=0.4, alpha=0.25, color=line.get_color())  # each winning episode
+    if not drawn:
+        _no_data(ax, "no seed won an episode")
+        return
     _gt_line(ax, gt["dijkstra"]["steps"], "Dijkstra steps")
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel("index of the winning episode")
@@ -305,22 +398,24 @@ def _winsteps(ax, ep, gt, window):
 
 def fig6(R: Results, cases):
     plt = _plt()
-    fig, axes = plt.subplots(1, len(cases), figsize=(5 * len(cases), 4.3), squeeze=False)
+    fig, axes = plt.subplots(1, len(cases), figsize=(5.2 * len(cases), 4.8), squeeze=False)
     for ax, cid in zip(axes[0], cases, strict=True):
         case = R.case(cid)
         _exposure(ax, fig, case)
-        runs = R.runs(cid)
-        path = _modal_path(_sel(runs, R.variant)) or _modal_path(runs)
+        v, _ = R.representative(cid)
+        path = _modal_path(_sel(R.runs(cid), v))
         if path:
-            _path(ax, path, color="black", ls="--", lw=2, ms=3)
+            _path(ax, path, outline=True, lw=2, ms=3, **TRAINED)
             for k, i in enumerate(_turns(path)):
                 ax.annotate(chr(65 + k), path[i], xytext=(6, 6), textcoords="offset points",
                             fontsize=10, fontweight="bold", color="white",
                             bbox={"boxstyle": "circle,pad=0.15", "fc": "black", "lw": 0})
-            ax.set_title(f"{CASE_LABELS[cid]}: most frequent winning greedy path")
+            ax.set_title(f"{CASE_LABELS[cid]}: most frequent winning greedy path\n"
+                         f"{R.variant_title(cid, v)}", fontsize=9)
         else:
-            ax.set_title(f"{CASE_LABELS[cid]}: no greedy path reached E")
-        _marks(ax, case)
+            _no_data(ax, f"no greedy path of {_vname(v)} reached E")
+            ax.set_title(f"{CASE_LABELS[cid]}: {R.variant_title(cid, v)}", fontsize=9)
+        _marks(ax, case, strengths=True)
     fig.tight_layout()
     return fig
 
@@ -332,55 +427,80 @@ def _turns(path) -> list[int]:
     return [i for i in range(1, len(d)) if not np.array_equal(d[i], d[i - 1])]
 
 
+def _variant_curves(ax, R, cid, column, scale=1.0, clip=None, legend=True):
+    """One curve per variant: colour the exploration, S_v solid, S_improv dashed."""
+    eps = R.episodes(cid)
+    for v in VARIANTS:
+        ep = _sel(eps, v)
+        if len(ep):
+            _band(ax, _per_seed(ep, column, R.window, scale),
+                  label=_variant_label_line(R, cid, v) if legend else None, colour=COLOURS[v],
+                  ls=SYNC_STYLES[v[1]], lw=1.2, clip=clip, alpha=0.06)
+
+
 def compare_reward(R: Results, cases):
     plt = _plt()
-    fig, axes = plt.subplots(1, len(cases), figsize=(5.2 * len(cases), 4), squeeze=False)
+    fig, axes = plt.subplots(1, len(cases), figsize=(5.2 * len(cases), 4.2), squeeze=False)
     for ax, cid in zip(axes[0], cases, strict=True):
-        eps = R.episodes(cid)
-        for v in VARIANTS:
-            ep = _sel(eps, v)
-            if len(ep):
-                _band(ax, _per_seed(ep, "return_per_step", R.window), label=_vname(v),
-                      colour=COLOURS[v], lw=1.1)
+        _variant_curves(ax, R, cid, "return_per_step")
         _gt_line(ax, R.gt(cid)["dijkstra"]["reward_per_step"])
+        _fit_to_lines(ax)
         ax.set_xlabel("episode")
         ax.set_ylabel(f"reward per step (moving avg, {R.window})")
         ax.set_title(CASE_LABELS[cid])
-    axes[0][0].legend(fontsize=7)
+        ax.legend(fontsize=6)
     fig.tight_layout()
     return fig
 
 
+def _winsteps_by_variant(ax, R, cid):
+    """Steps of each winning episode against its index among the wins, per variant: the mean
+    over the seeds that won (each seed's moving average cut to the fewest wins of them)."""
+    eps = R.episodes(cid)
+    top = float(eps["steps"].max()) if len(eps) else None  # the move limit: steps cannot pass it
+    drawn = 0
+    for v in VARIANTS:
+        rows = [moving_average(g[g["win"] == 1].sort_values("episode")["steps"].to_numpy(),
+                               R.window) for _, g in _sel(eps, v).groupby("seed")]
+        rows = [r for r in rows if len(r)]
+        if not rows:
+            continue
+        n = min(len(r) for r in rows)
+        _band(ax, np.stack([r[:n] for r in rows]), colour=COLOURS[v], ls=SYNC_STYLES[v[1]],
+              lw=1.2, label=f"{_vname(v)} ({len(rows)} seeds won)", clip=(0, top), alpha=0.06)
+        drawn += 1
+    if not drawn:
+        _no_data(ax, "no variant won an episode")
+        return
+    _gt_line(ax, R.gt(cid)["dijkstra"]["steps"], "Dijkstra steps")
+    _fit_to_lines(ax)
+    ax.set_xlabel("index of the winning episode")
+    ax.set_ylabel(f"steps of the winning episode (moving avg, {R.window})")
+    ax.legend(fontsize=6)
+
+
 def compare_winmoves(R: Results, cases):
     plt = _plt()
-    fig, axes = plt.subplots(2, len(cases), figsize=(5.2 * len(cases), 7), squeeze=False)
+    fig, axes = plt.subplots(2, len(cases), figsize=(5.2 * len(cases), 7.4), squeeze=False)
     for j, cid in enumerate(cases):
-        eps = R.episodes(cid)
-        for v in VARIANTS:
-            ep = _sel(eps, v)
-            if len(ep):
-                _band(axes[0][j], _per_seed(ep, "win", R.window, 100.0), label=_vname(v),
-                      colour=COLOURS[v], lw=1.1)
-                _band(axes[1][j], _per_seed(ep, "steps", R.window), colour=COLOURS[v], lw=1.1)
-        _gt_line(axes[1][j], R.gt(cid)["dijkstra"]["steps"], "Dijkstra steps")
+        _variant_curves(axes[0][j], R, cid, "win", 100.0, clip=(0, 100))
         axes[0][j].set_ylabel(f"wins (%, moving avg, {R.window})")
         axes[0][j].set_ylim(-2, 102)
-        axes[1][j].set_ylabel(f"steps per episode (moving avg, {R.window})")
+        axes[0][j].set_xlabel("episode")
         axes[0][j].set_title(CASE_LABELS[cid])
-        for ax in axes[:, j]:
-            ax.set_xlabel("episode")
-    axes[0][0].legend(fontsize=7)
-    axes[1][0].legend(fontsize=7)
+        axes[0][j].legend(fontsize=6)
+        _winsteps_by_variant(axes[1][j], R, cid)
     fig.tight_layout()
     return fig
 
 
 def winmoves(R: Results, cases):
     plt = _plt()
-    fig, axes = plt.subplots(len(cases), 2, figsize=(11, 3.6 * len(cases)), squeeze=False)
+    fig, axes = plt.subplots(len(cases), 2, figsize=(11, 3.8 * len(cases)), squeeze=False)
     for row, cid in zip(axes, cases, strict=True):
-        ep = _sel(R.episodes(cid), R.variant)
-        _wins(row[0], ep, R, f"{CASE_LABELS[cid]}: % of wins")
+        v, _ = R.representative(cid)
+        ep = _sel(R.episodes(cid), v)
+        _wins(row[0], ep, R, f"{CASE_LABELS[cid]}: % of wins\n{R.variant_title(cid, v)}", v)
         _winsteps(row[1], ep, R.gt(cid), R.window)
         row[1].set_title(f"{CASE_LABELS[cid]}: steps of winning episodes")
     fig.tight_layout()
@@ -388,25 +508,41 @@ def winmoves(R: Results, cases):
 
 
 def frechet_fig(R: Results, cases):
+    """Histograms and KDEs of each training episode's Fréchet distance to the Dijkstra path;
+    where Dijkstra paths tie (Case V), to each tied path separately, so that an ensemble that
+    follows both paths shows two humps (the distance to the nearer path would hide them)."""
     plt = _plt()
     import seaborn as sns
 
     (cid,) = cases
     eps = R.episodes(cid)
-    fig, axes = plt.subplots(3, 2, figsize=(9, 8.5), sharex=True)
-    hi = float(eps["frechet"].max()) if len(eps) else 1.0
+    tied = sorted(c for c in eps.columns if c.startswith("frechet_path"))
+    columns = tied or ["frechet"]
+    fig, axes = plt.subplots(3, 2, figsize=(9.5, 8.8), sharex=True)
+    hi = float(eps[columns].max().max()) if len(eps) else 1.0
+    palette = ["#00838f", "#ef6c00", "#6a1b9a"]
     for i, e in enumerate(("vanilla", "restricted", "partial")):
         for j, s in enumerate(("vanilla", "improvised")):
             ax = axes[i][j]
-            d = _sel(eps, (e, s))["frechet"]
-            if len(d):
-                sns.histplot(d, ax=ax, stat="density", binwidth=0.25, kde=True,
-                             color=COLOURS[(e, s)], kde_kws={"bw_adjust": 1.5})
+            sel = _sel(eps, (e, s))
+            if not len(sel):
+                _no_data(ax, f"{_vname((e, s))} not trained")
+                continue
+            for k, col in enumerate(columns):
+                sns.histplot(sel[col], ax=ax, stat="density", binwidth=0.25, kde=True,
+                             color=palette[k % 3] if tied else COLOURS[(e, s)], alpha=0.35,
+                             kde_kws={"bw_adjust": 1.5},
+                             label=f"to Dijkstra path {k + 1}" if tied else None)
             ax.set_xlim(0, hi + 0.5)
-            ax.set_title(f"{_vname((e, s))}: {len(d)} episodes")
-            ax.set_xlabel("Fréchet distance to the Dijkstra path (cells)")
+            ax.set_title(f"{_vname((e, s))}: {len(sel)} episodes")
+            ax.set_xlabel("Fréchet distance to "
+                          + ("each tied Dijkstra path" if tied else "the Dijkstra path")
+                          + " (cells)")
             ax.set_ylabel("density")
-    fig.suptitle(f"{CASE_LABELS[cid]}: Fréchet distances of the path ensemble")
+            if tied:
+                ax.legend(fontsize=7)
+    fig.suptitle(f"{CASE_LABELS[cid]}: Fréchet distances of the path ensemble"
+                 + (f" to each of the {len(tied)} tied Dijkstra paths" if tied else ""))
     fig.tight_layout()
     return fig
 
@@ -436,15 +572,16 @@ def action_types(R: Results, cases):
 def seeds_fig(R: Results, cases):
     plt = _plt()
     (cid,) = cases
-    ep = _sel(R.episodes(cid), R.variant)
-    fig, ax = plt.subplots(figsize=(7, 4.2))
+    v, _ = R.representative(cid)
+    ep = _sel(R.episodes(cid), v)
+    fig, ax = plt.subplots(figsize=(7, 4.4))
     for seed, g in ep.groupby("seed"):
         ax.plot(moving_average(g.sort_values("episode")["return_per_step"].to_numpy(),
                                R.window), lw=1, label=f"seed {seed}")
     _gt_line(ax, R.gt(cid)["dijkstra"]["reward_per_step"])
     ax.set_xlabel("episode")
     ax.set_ylabel(f"reward per step (moving avg, {R.window})")
-    ax.set_title(f"{CASE_LABELS[cid]}, {_vname(R.variant)}: one curve per seed")
+    ax.set_title(f"{CASE_LABELS[cid]}: one curve per seed\n{R.variant_title(cid, v)}")
     ax.legend(fontsize=7)
     fig.tight_layout()
     return fig
@@ -511,21 +648,24 @@ def _case_panels(cases, w, h):
 
 def paths_overview(R: Results, cases):
     fig, panels = _case_panels(cases, 4.6, 4.2)
-    for k, (cid, ax) in enumerate(panels):
+    for cid, ax in panels:
         case, gt, runs = R.case(cid), R.gt(cid), R.runs(cid)
         _exposure(ax, fig, case)
-        best, all_dnc = _best_variant(runs, cid)
+        best, _ = _best_variant(runs, cid)
+        _ground_truth_paths(ax, gt, "Dijkstra")
         for i, p in enumerate(_paths_of(_sel(runs, best))):
-            _path(ax, np.asarray(p) + (i - 2) * 0.04, color="black", lw=0.9, ms=0, alpha=0.8,
-                  label="trained greedy paths" if i == 0 else None)
-        _path(ax, gt["dijkstra"]["path"], color="cyan", ms=2.5, label="Dijkstra")
-        _path(ax, gt["optimum"]["path"], color="lime", ls="--", ms=2.5, label="optimum")
-        _marks(ax, case)
-        ax.set_title(f"{CASE_LABELS[cid]} (best: {_vname(best)}{', all DNC' if all_dnc else ''})",
-                     fontsize=8)
-        if k == 0:
-            ax.legend(loc="lower left", fontsize=6)
-    fig.tight_layout()
+            _path(ax, np.asarray(p) + (i - 2) * 0.04, outline=True, lw=1.1, ms=0,
+                  **{**TRAINED, "ls": "-"})
+        _marks(ax, case, strengths=True)
+        ax.set_title(f"{CASE_LABELS[cid]}, best: {R.variant_title(cid, best)}", fontsize=8)
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], marker="o", ms=3.5, **DIJKSTRA, label="Dijkstra path (tied: dashed)"),
+               Line2D([], [], marker="o", ms=2.5, **OPTIMUM,
+                      label="certified optimum of the agent's objective (where it differs)"),
+               Line2D([], [], color="black", lw=1.1, label="trained greedy paths, one per seed")]
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=8, frameon=False)
     return fig
 
 
@@ -552,40 +692,52 @@ FIGURES = {
 }
 
 _W = "Curves: moving average over {window} episodes, mean over seeds with a 95 % t-interval band."
+_V = ("Curves of the six variants: colour the exploration (grey exp_v, blue exp_pr, red exp_r), "
+      "solid S_v, dashed S_improv; (DNC) in the legend marks a variant that did not converge.")
+_PATHS = ("Paths: Dijkstra cyan (tied paths solid, dashed), the certified optimum of the "
+          "agent's objective green dashed where it differs, trained greedy paths black.")
 CAPTIONS = {
     "fig2_reward_function": "Paper Fig. 2: the radiation-aware reward (eq. 2, n = Γ = 1) for "
     "two unit sources at (2, 0) and (7, 7): (a) the exposure term, (b) the exit term n / R_e "
     "(10 at E), (c) the reward, exit term minus exposure term. Grey: source cells.",
     "fig3_two_sources": "Paper Fig. 3: Cases I and II. (a) Exposure field with the Dijkstra "
-    "path (a dot per step; for Case II also the wall-hugging path, dashed white); (b) visit "
-    "density of training ({variant}, all seeds) with contours of log visits; (c) average "
-    "reward per step against episodes, ground truth dashed. " + _W,
+    "path (a dot per step; for Case II also the wall-hugging path, dashed white) and the "
+    "certified optimum where it differs; (b) visit density of training ({variant}, all "
+    "seeds) with contours of log visits; (c) average reward per step against episodes, ground "
+    "truth dashed. Each panel names its variant and how many seeds' greedy paths reach E. "
+    + _W + " " + _PATHS,
     "fig4_three_sources": "Paper Fig. 4: Cases III, IV and V. Exposure field with the "
-    "Dijkstra path(s) (Case V: both tied paths), and visit density of training ({variant}, all "
-    "seeds) with contours.",
+    "Dijkstra path(s) (Case V: both tied paths) and the certified optimum where it differs, "
+    "and visit density of training ({variant}, all seeds) with contours. " + _PATHS,
     "fig5_three_sources_reward": "Paper Fig. 5: Cases III-V with {variant}: (a) return per "
     "episode against episodes, Dijkstra return dashed; (b) % of wins; (c) steps of each "
     "winning episode against its index (faint; solid: its moving average over {window} winning "
     "episodes, one colour per seed), Dijkstra steps dashed. " + _W,
     "fig6_strength_variation": "Paper Fig. 6: V1, V2, V3 (S1 and S2 raised twenty-fold in "
     "turn): the trained agent's most frequent winning greedy path ({variant}, over seeds; black "
-    "dashed) on the exposure field; A, B, C, ... mark the diversion points, where the path's "
-    "heading changes.",
+    "dashed, white rim) on the exposure field, sources labelled with their strengths; A, B, "
+    "C, ... mark the diversion points, where the path's heading changes.",
     "fig7_training_compare": "Paper Fig. 7: Cases III-V, reward per step against episodes for "
-    "the six exploration x sync variants; ground truth dashed. " + _W,
+    "the six exploration x sync variants; ground truth dashed. " + _W + " " + _V,
     "figS2_two_sources_winmoves": "Paper Fig. S2: Cases I and II with {variant}: % of wins "
     "against episodes and steps of each winning episode (faint; solid: moving average over "
     "{window} winning episodes, one colour per seed), Dijkstra steps dashed. " + _W,
     "figS3_two_sources_training_compare": "Paper Fig. S3: Cases I and II, reward per step "
-    "against episodes for the six variants; ground truth dashed. " + _W,
+    "against episodes for the six variants; ground truth dashed. " + _W + " " + _V,
     "figS4_two_sources_training_compare_winmoves": "Paper Fig. S4: Cases I and II, % of wins "
-    "and steps per episode for the six variants; Dijkstra steps dashed. " + _W,
-    "figS5_three_sources_training_compare_winmoves": "Paper Fig. S5: Cases III-V, % of wins and "
-    "steps per episode for the six variants; Dijkstra steps dashed. " + _W,
+    "against episodes (top) and steps of each winning episode against its index among the "
+    "wins (bottom; mean over the seeds that won, each cut to the fewest wins) for the six "
+    "variants; Dijkstra steps dashed. " + _W + " " + _V,
+    "figS5_three_sources_training_compare_winmoves": "Paper Fig. S5: Cases III-V, % of wins "
+    "against episodes (top) and steps of each winning episode against its index among the "
+    "wins (bottom; mean over the seeds that won, each cut to the fewest wins) for the six "
+    "variants; Dijkstra steps dashed. " + _W + " " + _V,
     **{f"figS{6 + i}_frechet_case{i + 1}": f"Paper Fig. S{6 + i}: Case {'I II III IV V'.split()[i]},"
        " histogram and kernel density of the Fréchet distance between each training trajectory "
-       "(all episodes, all seeds) and the Dijkstra path; rows exp_v, exp_r, exp_pr; columns S_v, "
-       "S_improv." for i in range(5)},
+       "(all episodes, all seeds) and the Dijkstra path"
+       + ("; Case V's two Dijkstra paths tie, so the distance to each is drawn apart (an "
+          "ensemble that follows both shows a hump near 0 in each colour)" if i == 4 else "")
+       + "; rows exp_v, exp_r, exp_pr; columns S_v, S_improv." for i in range(5)},
     **{f"figS{11 + i}_action_types_case{i + 1}": f"Paper Fig. S{11 + i}: Case "
        f"{'I II III IV V'.split()[i]}, per-cell counts of the moves of each action type during "
        "training (random r, model-directed nr, converted p/f), by the cell they were taken "
@@ -600,16 +752,19 @@ CAPTIONS = {
     "greedy path misses E (its return is not comparable with the optimum's and can lie above "
     "it); k/n under each variant: seeds reaching E.",
     "fig_paths_overview": "Beyond the paper: per case, the exposure field with the Dijkstra "
-    "path (cyan), the certified optimum of the agent's discounted return (green dashed) and the "
-    "trained greedy paths of the case's best variant over all seeds (black, offset slightly); "
-    "best as in Table II: the highest mean reward per step among the variants that are not DNC.",
+    "path(s) (cyan, as in Figs. 3 and 4), the certified optimum of the agent's discounted "
+    "return (green dashed, where it differs) and the trained greedy paths of the case's best "
+    "variant over all seeds (black, offset slightly); best as in Table II: the highest mean "
+    "reward per step among the variants that are not DNC.",
 }
 
 
 def caption(name: str, window: int, variant: str) -> str:
-    """The report caption of figure ``name`` (plain text)."""
-    e, s = variant.split("-")
-    return CAPTIONS[name].format(window=window, variant=variant_label((e, s)))
+    """The report caption of figure ``name`` (plain text); ``variant`` "best" or
+    EXPLORATION-SYNC, as the figure's ``Results``."""
+    shown = ("each case's best non-DNC variant of Table II" if variant == "best"
+             else variant_label(tuple(variant.split("-"))))
+    return CAPTIONS[name].format(window=window, variant=shown)
 
 
 def draw(name: str, R: Results, out) -> None:

@@ -13,7 +13,7 @@ from .hyper import EXPLORATIONS, RELEASE_SEEDS, SYNCS, Hyper
 
 __all__ = ["PAPER_CASES", "TABLE2_CASES", "WINDOW", "DNC_LAST_EPISODES", "DNC_MIN_WIN_RATE",
            "BOOTSTRAP_RESAMPLES", "CONFIDENCE", "BOOTSTRAP_SEED", "PAPER_TOLERANCE",
-           "FIGURE_VARIANT", "CHECKPOINT_EVERY", "workflow_defaults"]
+           "FIGURE_VARIANT", "CHECKPOINT_EVERY", "EARLY_FRACTION", "NEAR", "workflow_defaults"]
 
 #: the paper's eight scenarios: Cases I-V (Table II's rows) and the strength variations V1-V3
 PAPER_CASES = ("case1", "case2", "case3", "case4", "case5", "v1", "v2", "v3")
@@ -29,7 +29,15 @@ BOOTSTRAP_RESAMPLES = 10000  #: percentile-bootstrap resamples of a Table II cel
 CONFIDENCE = 0.95  #: level of every confidence interval
 BOOTSTRAP_SEED = 0
 PAPER_TOLERANCE = 0.15  #: paper_check: |ours - paper| allowed per Table II cell
-FIGURE_VARIANT = "restricted-vanilla"  #: the variant that single-variant figures show
+#: the paper's "steeper rise" of improvised sync is judged on the mean reward per step over the
+#: first EARLY_FRACTION of a run's episodes (the first 1000 of 5000)
+EARLY_FRACTION = 0.2
+#: a training episode or greedy path is "near" a path within this Fréchet distance (cells)
+NEAR = 1.0
+#: the variant that single-variant figures show: "best", each case's best non-DNC variant of
+#: Table II (the method at its best, never a variant that did not converge), or one
+#: EXPLORATION-SYNC for every case
+FIGURE_VARIANT = "best"
 #: episodes between checkpoints of a training run (results do not depend on it)
 CHECKPOINT_EVERY = 500
 

@@ -4,8 +4,8 @@
 
 - ``episodes``: one row per episode per run (the run's ``episodes.csv`` with the run's keys, and
   the Fréchet distance of the episode's trajectory to the Dijkstra path, the nearest one when
-  several paths tie);
-- ``runs``: one row per run with its final statistics (:data:`RUN_COLUMNS`), the greedy path of
+  several paths tie, and then also to each tied path: ``frechet_path1``, ``frechet_path2``...);
+- ``runs``: one row per run with its final statistics, the greedy path of
   the final policy, Fréchet statistics, convergence statistics, the DNC flag and the case's
   ground-truth values beside them.
 """
@@ -23,15 +23,20 @@ from .hyper import Hyper
 from .metrics import frechet_many
 from .results import atomic_write, episode_paths
 from .stats import convergence_episode, moving_average
-from .study import DNC_LAST_EPISODES, DNC_MIN_WIN_RATE, WINDOW
+from .study import DNC_LAST_EPISODES, DNC_MIN_WIN_RATE, EARLY_FRACTION, NEAR, WINDOW
 
 __all__ = ["KEYS", "summarize_run", "summarize_case", "read_table", "write_table"]
 
 KEYS = ["case", "exploration", "sync", "seed"]
 
 
+def _frechet_each(paths, references) -> np.ndarray:
+    """(len(references), len(paths)) Fréchet distances of every path to every reference."""
+    return np.array([frechet_many(paths, ref) for ref in references])
+
+
 def _frechet_to(paths, references) -> np.ndarray:
-    return np.min([frechet_many(paths, ref) for ref in references], axis=0)
+    return _frechet_each(paths, references).min(axis=0)
 
 
 def summarize_run(directory, gt: dict, window: int, dnc_last: int, dnc_win: float):
@@ -48,7 +53,11 @@ def summarize_run(directory, gt: dict, window: int, dnc_last: int, dnc_win: floa
                          f"{gt.get('objective')}, the run's is {want}: recompute it with "
                          "raddqn ground-truth (--reward-mode, --n, --gamma, --max-moves)")
     refs = gt["dijkstra"]["paths"] or [gt["dijkstra"]["path"]]
-    ep["frechet"] = _frechet_to(episode_paths(d / "trajectories.npz"), refs)
+    each = _frechet_each(episode_paths(d / "trajectories.npz"), refs)
+    ep["frechet"] = each.min(axis=0)
+    if len(refs) > 1:  # tied Dijkstra paths (Case V): the distance to each one
+        for k, dist in enumerate(each, start=1):
+            ep[f"frechet_path{k}"] = dist
     key = {"case": info["case"]["id"], "exploration": info["exploration"], "sync": info["sync"],
            "seed": int(info["seed"])}
     n = len(ep)
@@ -57,6 +66,7 @@ def summarize_run(directory, gt: dict, window: int, dnc_last: int, dnc_win: floa
     moves = max(int(ep["steps"].sum()), 1)
     rps = ep["return_per_step"].to_numpy()
     half = rps[n // 2:]
+    early = rps[:max(1, int(round(EARLY_FRACTION * n)))]
     moving_sd = (pd.Series(half).rolling(window, min_periods=2).std().mean()
                  if len(half) > 1 else float("nan"))
     win_last = float(last["win"].mean())
@@ -71,6 +81,7 @@ def summarize_run(directory, gt: dict, window: int, dnc_last: int, dnc_win: floa
         "mean_return": float(ep["return"].mean()),
         "mean_discounted_return": float(ep["discounted_return"].mean()),
         "final_reward_per_step": float(moving_average(rps, window)[-1]),
+        "early_reward_per_step": float(early.mean()),
         "win_rate": float(ep["win"].mean()),
         "win_rate_last": win_last,
         "mean_steps": float(ep["steps"].mean()),
@@ -100,6 +111,9 @@ def summarize_run(directory, gt: dict, window: int, dnc_last: int, dnc_win: floa
         "gt_optimum_discounted_return": float(gt["optimum"]["discounted_return"]),
         "gt_optimum_certified": bool(gt["optimum"]["certified"]),
     }
+    if len(refs) > 1:  # share of the last 10 % of episodes near each tied path
+        for k in range(1, len(refs) + 1):
+            row[f"late_near_path{k}"] = float((tenth[f"frechet_path{k}"] <= NEAR).mean())
     for k, v in reversed(key.items()):
         ep.insert(0, k, v)
     return row, ep

@@ -24,7 +24,8 @@ from .hyper import VARIANTS, variant_label
 from .stats import bootstrap_ci, iqm
 from .study import BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, CONFIDENCE
 
-__all__ = ["CASE_LABELS", "METRICS", "table2", "to_markdown", "to_latex", "read_paper_table"]
+__all__ = ["CASE_LABELS", "METRICS", "table2", "best_variants", "cis_overlap", "fmt",
+           "to_markdown", "to_latex", "read_paper_table"]
 
 CASE_LABELS = {"case1": "Case I", "case2": "Case II", "case3": "Case III", "case4": "Case IV",
                "case5": "Case V", "v1": "Case V1", "v2": "Case V2", "v3": "Case V3",
@@ -56,22 +57,42 @@ def table2(runs: pd.DataFrame, metric: str, cases, confidence: float = CONFIDENC
     return pd.DataFrame(rows)
 
 
+def fmt(x, digits: int = 2) -> str:
+    """``x`` with ``digits`` decimals, "n/a" for None or NaN, and never "-0.00"."""
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "n/a"
+    s = f"{x:.{digits}f}"
+    return s[1:] if s.startswith("-") and float(s) == 0 else s
+
+
+def cis_overlap(a, b) -> bool:
+    """Whether two rows' confidence intervals [ci_low, ci_high] overlap (then they tie)."""
+    return bool(a["ci_low"] <= b["ci_high"] and b["ci_low"] <= a["ci_high"])
+
+
+def best_variants(g: pd.DataFrame) -> list[tuple[str, str]]:
+    """The best variants of one case's Table II rows, in Table II's order: the non-DNC cell
+    with the highest mean and every non-DNC cell whose confidence interval overlaps its (a
+    tie); none when every cell is DNC."""
+    ok = g[~g["dnc"].astype(bool) & g["mean"].notna()]
+    if not len(ok):
+        return []
+    top = ok.loc[ok["mean"].idxmax()]
+    tied = {(r["exploration"], r["sync"]) for _, r in ok.iterrows()
+            if r["mean"] == top["mean"] or cis_overlap(r, top)}
+    return [v for v in VARIANTS if v in tied]
+
+
 def _best(t: pd.DataFrame) -> set[tuple]:
-    best = set()
-    for case, g in t.groupby("case", sort=False):
-        ok = g[~g["dnc"] & g["mean"].notna()]
-        if len(ok):
-            m = ok["mean"].max()
-            best |= {(case, e, s) for e, s in ok.loc[ok["mean"] == m, ["exploration", "sync"]]
-                     .itertuples(index=False)}
-    return best
+    return {(case, e, s) for case, g in t.groupby("case", sort=False)
+            for e, s in best_variants(g)}
 
 
 def _cell(r, digits: int, latex: bool) -> str:
     if math.isnan(r["mean"]):
         return "n/a"
-    v = f"{r['mean']:.{digits}f}"
-    ci = f"[{r['ci_low']:.{digits}f}, {r['ci_high']:.{digits}f}]"
+    v = fmt(r["mean"], digits)
+    ci = f"[{fmt(r['ci_low'], digits)}, {fmt(r['ci_high'], digits)}]"
     if latex:
         return (r"DNC\,(" + v + ")") if r["dnc"] else v + r" {\scriptsize " + ci + "}"
     return f"DNC ({v} {ci})" if r["dnc"] else f"{v} {ci}"
@@ -97,11 +118,12 @@ def to_markdown(t: pd.DataFrame, title: str, definition: str, confidence: float,
         return f"**{c}**" if (case, r["exploration"], r["sync"]) in best else c
 
     def iqm_cell(case, r):
-        return "n/a" if math.isnan(r["iqm"]) else f"{r['iqm']:.{digits}f}"
+        return fmt(r["iqm"], digits)
 
     lines = [f"# {title}", "", f"Metric: {definition}. Each cell: mean over "
              f"{'/'.join(map(str, n))} seeds [{confidence:.0%} percentile-bootstrap confidence "
-             f"interval of the mean]; the best non-DNC variant of each case in bold. {dnc_rule}",
+             f"interval of the mean]; in bold the best non-DNC variant of each case and every non-DNC "
+             f"variant whose interval overlaps its (a tie). {dnc_rule}",
              "", head, sep]
     lines += ["| " + " | ".join(row) + " |" for row in _grid(t, main_cell)]
     lines += ["", "Interquartile mean over seeds (rliable's IQM):", "", head, sep]
