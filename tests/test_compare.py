@@ -221,3 +221,40 @@ def test_the_document_counts_the_paper_inside_our_interval_and_names_screened_la
     assert "Chosen to agree" in text and "### Case III (layout chosen by a training screen)" in text
     assert f"ours {variant_label(VARIANTS[-1])} (agree)" in text
     assert np.isfinite(t["mean"]).all()
+
+
+def _claim(runs, t, gts, name):
+    return dict((c, v) for c, v, _ in claims(runs, t, gts, resamples=200))[name]
+
+
+def test_case_i_diagonal_and_case_ii_right_side_need_a_majority():
+    gt2 = {"case2": {"grid_size": 10, "dijkstra": {"path": [[x, 9] for x in range(10)]
+                                                   + [[9, y] for y in range(8, -1, -1)]}}}
+    right = json.dumps([[x, 9] for x in range(10)] + [[9, y] for y in range(8, -1, -1)])
+    for name, case, good, bad, gts in (
+            ("Case I's path follows the S-E diagonal", "case1", 0.0, 3.0, {}),
+            ("Case II avoids the diagonal and goes round the right side", "case2", right,
+             json.dumps(DIAG), gt2)):
+        col = "greedy_frechet" if case == "case1" else "greedy_path"
+        runs = _runs(case, **{col: good})
+        t = table2(runs, "mean_reward_per_step", [case], resamples=200)
+        assert _claim(runs, t, gts, name) == "holds"
+        runs = _runs(case, **{col: bad})
+        assert _claim(runs, t, gts, name) == "does not hold"
+
+
+def test_case_iv_needs_restricted_dnc_and_partial_converged():
+    name = "Restricted exploration does not converge in Case IV, partially restricted does"
+    cells = {v: (0.1, 0.01, v[0] == "restricted") for v in VARIANTS}
+    assert _claim(_runs("case4"), _table(cells, "case4"), {}, name) == "holds"
+    cells = {v: (0.1, 0.01, v[0] == "partial") for v in VARIANTS}  # the other way round
+    assert _claim(_runs("case4"), _table(cells, "case4"), {}, name) == "does not hold"
+
+
+def test_seed_insensitivity_needs_a_small_spread_over_seeds():
+    name = "Training is insensitive to the seed in Case I"
+    steady = _runs(mean_reward_per_step={v: [0.50, 0.51, 0.49] for v in VARIANTS})
+    t = table2(steady, "mean_reward_per_step", ["case1"], resamples=200)
+    assert _claim(steady, t, {}, name) == "holds"
+    spread = _runs(mean_reward_per_step={v: [0.1, 0.5, 0.9] for v in VARIANTS})
+    assert _claim(spread, t, {}, name) == "does not hold"

@@ -116,6 +116,25 @@ def test_runs_of_an_edited_case_layout_stop_the_workflow(wf):
     assert ": cases_file: case 'case1'" in line and "results/runs/case1" in line, line
 
 
+def test_the_package_fills_the_study_defaults(wf):
+    """config/config.yaml leaves the study's design to raddqn.study: the jobs get Table I's
+    episodes, the release's seeds, the paper's Case V slowness and the runs' objective; a
+    mapping given in part on the command line is merged and read as numbers."""
+    p = smk(wf, "-n", "-p", "results/table2.md", "--config", "cases=[case1, case5]",
+            "table2_cases=[case1, case5]", "dnc={last_episodes: 50}", check=True)
+    cmds = [ln.split("Shell command: ", 1)[-1] for ln in p.stdout.splitlines()
+            if "raddqn " in ln]
+    train = [c for c in cmds if "train-batch" in c]
+    assert len(train) == 2 and all("--episodes 5000" in c for c in train)
+    assert all(f"seed{s}" in train[0] for s in (3007, 2111, 2010, 412, 1802))
+    assert ["--set slowness='1.0'" in c for c in train] == ["case5/" in c for c in train]
+    gt = [c for c in cmds if c.startswith("raddqn ground-truth")]
+    assert gt and all("--gamma 0.9 --max-moves 30" in c for c in gt)
+    summ = [c for c in cmds if "raddqn summarize" in c]
+    assert summ and all("--dnc-last 50 --dnc-win 0.5" in c and "--window 100" in c
+                        for c in summ)
+
+
 def test_training_settings_reach_the_jobs_params(wf):
     """A changed episode count or hyperparameter is in the training job's params (so Snakemake's
     params trigger reruns it); the defaults add nothing, so existing default runs stay valid.
