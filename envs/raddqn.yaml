@@ -4,7 +4,7 @@
 #   conda activate raddqn
 #
 # Mirrors pyproject.toml's dependencies (and its `test` extra). Keep the two in step.
-# PyTorch is pinned to the CPU build of 2.13.0 as in pyproject.toml (torch==2.13.0).
+# PyTorch is pinned to the CPU build of 2.13.0, as constraints.txt pins it for pip.
 # Snakemake is published on bioconda, which must come after conda-forge.
 # The pip section installs the package itself in editable mode; pip runs from this file's
 # folder, so ".." is the repository root.

@@ -20,13 +20,17 @@ rule summarize_case:
     conda:
         "../envs/raddqn.yaml"
     params:
-        dirs=lambda wc: " ".join(run_dir(wc.case, v, s) for v in VARIANTS for s in SEEDS),
-        out=f"{ROOT}/summary/{{case}}",
+        # the run directories: the folders of the runs' run.json inputs, in grid order
+        dirs=lambda wc, input: " ".join(str(Path(p).parent) for p in input.runs
+                                        if Path(p).name == "run.json"),
+        out=lambda wc, output: str(Path(output.runs).parent),
         cases=config["cases_file"],
+        window=config["window"],
+        dnc=config["dnc"],
     shell:
         "raddqn summarize --run-dir {params.dirs} --ground-truth {input.ground_truth} "
-        "--window {config[window]} --dnc-last {config[dnc][last_episodes]} "
-        "--dnc-win {config[dnc][min_win_rate]} --cases {params.cases} --out {params.out} "
+        "--window {params.window} --dnc-last {params.dnc[last_episodes]} "
+        "--dnc-win {params.dnc[min_win_rate]} --cases {params.cases} --out {params.out} "
         "> {log} 2>&1"
 
 

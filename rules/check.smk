@@ -33,6 +33,8 @@ rule paper_check:
         runtime=2,
     conda:
         "../envs/raddqn.yaml"
+    params:
+        tolerance=config["paper_tolerance"],
     shell:
         "raddqn paper-check --table {input.table} --paper {input.paper} "
-        "--tolerance {config[paper_tolerance]} 2>&1 | tee {log}"
+        "--tolerance {params.tolerance} 2>&1 | tee {log}"

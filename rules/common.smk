@@ -5,6 +5,8 @@
 # value is typed twice.
 
 import json
+import os
+import re
 import sys
 from pathlib import Path
 
@@ -20,12 +22,40 @@ except ImportError as e:
              "install it with `pip install -e .` in the environment that runs snakemake")
 
 
+def _shown(path):
+    rel = os.path.relpath(path)
+    return str(path) if rel.startswith("..") else rel
+
+
+CONFIG_FILES = [_shown(f) for f in workflow.configfiles] or ["config/config.yaml"]  # later wins
+CONFIG_ARGS = dict(getattr(workflow.config_settings, "config", None) or {})  # --config KEY=...
+
+
+def _source(field, reason=""):
+    """Where the value of ``field`` came from: --config, the last config file that sets its
+    top-level key (a profile's configfile among them), or the package's defaults."""
+    keys = [str(field).split("/")[0]]
+    if keys[0] == "(top level)":  # e.g. an unknown key: the ones the message quotes
+        keys = re.findall(r"'([^']+)'", reason)
+    for key in keys:
+        if key in CONFIG_ARGS:
+            return "--config"
+        for f in reversed(CONFIG_FILES):
+            try:
+                with open(f, encoding="utf-8") as fh:
+                    d = yaml.safe_load(fh) or {}
+            except (OSError, yaml.YAMLError):
+                continue
+            if isinstance(d, dict) and key in d:
+                return f
+        if key in workflow_defaults():
+            return "raddqn.study (the package's default)"
+    return CONFIG_FILES[-1]
+
+
 def _config_error(field, reason):
-    # one line, before any job: the file, the field and the reason
-    sys.exit(f"config error: {CONFIG_NAME}: {field}: {reason}")
-
-
-CONFIG_NAME = (workflow.configfiles[-1] if workflow.configfiles else "config/config.yaml")
+    # one line, before any job: where the value came from, the field and the reason
+    sys.exit(f"config error: {_source(field, reason)}: {field}: {reason}")
 
 
 def _typed(v):
@@ -63,7 +93,10 @@ try:
     validate(config, "../config/schema.yaml")
 except Exception as e:  # snakemake.exceptions.WorkflowError wrapping a jsonschema error
     cause = e.__cause__ or e.__context__ or e
-    where = "/".join(str(p) for p in getattr(cause, "absolute_path", [])) or "(top level)"
+    where = ""
+    for part in getattr(cause, "absolute_path", []):  # e.g. explorations/1
+        where = f"{where}/{part}" if where else str(part)
+    where = where or "(top level)"
     _config_error(where, str(getattr(cause, "message", cause)).splitlines()[0])
 
 ROOT = config["results"].rstrip("/")
@@ -168,3 +201,51 @@ ALL_TARGETS = [
     f"{ROOT}/report/fidelity.csv",
     f"{ROOT}/report/config.yaml",
 ]
+
+
+# -- training jobs (rules/train.smk) ------------------------------------------------------
+GROUPING = config["grouping"]
+_W = {"case": "{case}", "variant": "{case}/{variant}", "run": "{case}/{variant}/seed{seed}"}
+_OUT = {
+    "case": [f"{ROOT}/runs/{{case}}/{v}/seed{s}/{f}" for v in VARIANTS for s in SEEDS
+             for f in RUN_FILES],
+    "variant": [f"{ROOT}/runs/{{case}}/{{variant}}/seed{s}/{f}" for s in SEEDS
+                for f in RUN_FILES],
+    "run": [f"{ROOT}/runs/{{case}}/{{variant}}/seed{{seed}}/{f}" for f in RUN_FILES],
+}
+
+
+def group_runs(wc):
+    """Names CASE/VARIANT/seedSEED of the runs one training job trains."""
+    variants = [wc.variant] if GROUPING != "case" else VARIANTS
+    seeds = [wc.seed] if GROUPING == "run" else SEEDS
+    return [f"{wc.case}/{v}/seed{s}" for v in variants for s in seeds]
+
+
+def train_minutes(wc, attempt):
+    # generous wall-time estimate for a cluster: about 1.2 ms per run and move on one core,
+    # at most 31 moves per episode
+    n = len(group_runs(wc))
+    return max(10, int(n * config["episodes"] * 31 * 1.2e-3 / 60 / config["threads"]) * attempt)
+
+
+# -- figures (rules/figures.smk) -----------------------------------------------------------
+from raddqn.figures import FIGURES as _FIGURE_TABLE, caption as _caption
+
+FIGURES_DIR = config["figures_dir"].rstrip("/")
+# figure -> the cases it shows
+FIGURE_CASES = {name: cases for name, (cases, _draw) in _FIGURE_TABLE.items()}
+# the figures the configured grid can draw (all of them with the default config)
+FIGURES = [n for n, cs in FIGURE_CASES.items() if all(c in CASES for c in cs)]
+
+
+def figure_inputs(wc):
+    cs = FIGURE_CASES[wc.name]
+    return ([f"{ROOT}/summary/{c}/runs.csv" for c in cs]
+            + [f"{ROOT}/summary/{c}/episodes.csv.gz" for c in cs]
+            + [f"{ROOT}/ground_truth/{c}.json" for c in cs]
+            + [p for c in cs for p in case_runs(c, ["visits.npz"])])
+
+
+def figure_caption(wc):
+    return _caption(wc.name, config["window"], config["figure_variant"])

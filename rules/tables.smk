@@ -23,14 +23,15 @@ rule table2:
     conda:
         "../envs/raddqn.yaml"
     params:
-        prefix=f"{ROOT}/table2",
+        prefix=lambda wc, output: output.csv[:-len(".csv")],
         cases=" ".join(TABLE_CASES),
         b=config["bootstrap"],
+        dnc=config["dnc"],
     shell:
         "raddqn table2 --runs {input.runs} --cases {params.cases} --out-prefix {params.prefix} "
         "--confidence {params.b[confidence]} --resamples {params.b[resamples]} "
-        "--seed {params.b[seed]} --dnc-last {config[dnc][last_episodes]} "
-        "--dnc-win {config[dnc][min_win_rate]} > {log} 2>&1"
+        "--seed {params.b[seed]} --dnc-last {params.dnc[last_episodes]} "
+        "--dnc-win {params.dnc[min_win_rate]} > {log} 2>&1"
 
 
 rule paper_comparison:
@@ -54,11 +55,13 @@ rule paper_comparison:
         "../envs/raddqn.yaml"
     params:
         cases=config["cases_file"],
+        window=config["window"],
+        b=config["bootstrap"],
     shell:
         "raddqn compare --runs {input.runs} --episodes {input.episodes} --table {input.table} "
-        "--paper {input.paper} --ground-truth {input.ground_truth} --window {config[window]} "
-        "--confidence {config[bootstrap][confidence]} --resamples {config[bootstrap][resamples]} "
-        "--seed {config[bootstrap][seed]} --cases {params.cases} --out {output} > {log} 2>&1"
+        "--paper {input.paper} --ground-truth {input.ground_truth} --window {params.window} "
+        "--confidence {params.b[confidence]} --resamples {params.b[resamples]} "
+        "--seed {params.b[seed]} --cases {params.cases} --out {output} > {log} 2>&1"
 
 
 rule fidelity_table:

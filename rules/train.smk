@@ -3,31 +3,6 @@
 # config `grouping` picks the jobs: one per case (default), per case x variant, or per run.
 # Grouping changes no run's numbers; a killed job resumes its runs from their checkpoints.
 
-GROUPING = config["grouping"]
-_W = {"case": "{case}", "variant": "{case}/{variant}", "run": "{case}/{variant}/seed{seed}"}
-_OUT = {
-    "case": [f"{ROOT}/runs/{{case}}/{v}/seed{s}/{f}" for v in VARIANTS for s in SEEDS
-             for f in RUN_FILES],
-    "variant": [f"{ROOT}/runs/{{case}}/{{variant}}/seed{s}/{f}" for s in SEEDS
-                for f in RUN_FILES],
-    "run": [f"{ROOT}/runs/{{case}}/{{variant}}/seed{{seed}}/{f}" for f in RUN_FILES],
-}
-
-
-def group_runs(wc):
-    """Names CASE/VARIANT/seedSEED of the runs one training job trains."""
-    variants = [wc.variant] if GROUPING != "case" else VARIANTS
-    seeds = [wc.seed] if GROUPING == "run" else SEEDS
-    return [f"{wc.case}/{v}/seed{s}" for v in variants for s in seeds]
-
-
-def train_minutes(wc, attempt):
-    # generous wall-time estimate for a cluster: about 1.2 ms per run and move on one core,
-    # at most 31 moves per episode
-    n = len(group_runs(wc))
-    return max(10, int(n * config["episodes"] * 31 * 1.2e-3 / 60 / config["threads"]) * attempt)
-
-
 rule train:
     output:
         _OUT[GROUPING],
@@ -48,10 +23,14 @@ rule train:
     params:
         runs=lambda wc: " ".join(group_runs(wc)),
         sets=lambda wc: set_flags(wc.case),
-        root=f"{ROOT}/runs",
+        # the runs' root: ROOT/runs, read off the first output ROOT/runs/CASE/VARIANT/seedS/...
+        root=lambda wc, output: str(Path(output[0]).parents[3]),
         cases=config["cases_file"],
+        episodes=config["episodes"],
+        device=config["device"],
+        checkpoint_every=config["checkpoint_every"],
     shell:
         "raddqn train-batch --run {params.runs} --out {params.root} "
-        "--episodes {config[episodes]} {params.sets} --cases {params.cases} "
-        "--device {config[device]} --threads {threads} "
-        "--checkpoint-every {config[checkpoint_every]} --quiet > {log} 2>&1"
+        "--episodes {params.episodes} {params.sets} --cases {params.cases} "
+        "--device {params.device} --threads {threads} "
+        "--checkpoint-every {params.checkpoint_every} --quiet > {log} 2>&1"

@@ -487,6 +487,14 @@ def test_help(tmp_path):
     assert _tree(tmp_path) == set()
 
 
+def test_version(capsys):
+    from raddqn import __version__
+
+    with pytest.raises(SystemExit) as e:
+        main(["--version"])
+    assert e.value.code == 0 and capsys.readouterr().out == f"raddqn {__version__}\n"
+
+
 @pytest.mark.parametrize("cmd, opts", [
     ("train-batch", ["--case", "--exploration", "--sync", "--seed", "--runs-file", "--out"]),
     ("ground-truth", ["--json", "--reward-mode", "--n", "--cases"]),

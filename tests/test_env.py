@@ -220,7 +220,9 @@ def test_mask_walls_visited_and_sources():
     _, info = env.reset(seed=0)
     # S = (0, 9) is the top-left corner: only (0, 8), (1, 9) and (1, 8) are inside.
     np.testing.assert_array_equal(info["action_mask"], mask("up", "right", "up-right"))
-    assert info["action_mask"].dtype == bool
+    assert info["action_mask"].dtype == np.int8
+    for _ in range(20):  # Gymnasium's own masked sampling takes the mask as it is
+        assert info["action_mask"][env.action_space.sample(mask=info["action_mask"])] == 1
     *_, info = env.step(action(START, (1, 9)))
     # (1, 9): (0, 9) is the start (visited); y = 10 is off the grid.
     np.testing.assert_array_equal(info["action_mask"], mask("up", "right", "up-right", "up-left"))

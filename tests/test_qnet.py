@@ -7,11 +7,14 @@ import math
 import pytest
 import torch
 
-from raddqn.hyper import Hyper
+from raddqn import qnet
+from raddqn.hyper import Hyper, RunSpec
 from raddqn.qnet import MLP, adam_step, mse_grad
+from raddqn.runner import train_runs
 
 
-def test_manual_gradient_matches_autograd_on_a_tiny_network():
+@pytest.mark.filterwarnings("ignore:raddqn. torch")
+def test_manual_gradient_matches_autograd_on_a_tiny_network(ops):
     torch.manual_seed(0)
     D, hidden, M, R = 6, (5, 4), 7, 3
     mlp = MLP(D, hidden)
@@ -37,7 +40,18 @@ def test_manual_gradient_matches_autograd_on_a_tiny_network():
             assert torch.allclose(got[name], p.grad, atol=1e-12), name
 
 
-def test_adam_steps_match_torch_adam():
+@pytest.fixture(params=["private", "public"])
+def ops(request, monkeypatch):
+    """Each test below runs with torch's private kernels and with the public fallback (as on a
+    torch without them)."""
+    if request.param == "public":
+        for name in qnet.PRIVATE_OPS:
+            monkeypatch.setitem(qnet.PRIVATE_OPS, name, None)
+        monkeypatch.setattr(qnet, "_warned", set())
+    return request.param
+
+
+def test_adam_steps_match_torch_adam(ops, recwarn):
     D, hidden = 4, (3, 2)
     mlp = MLP(D, hidden)
     P = mlp.stack([mlp.init(torch.Generator().manual_seed(3), "cpu", torch.float32)])
@@ -59,6 +73,21 @@ def test_adam_steps_match_torch_adam():
     for name, p in net.named_parameters():
         assert torch.allclose(got[name], p.detach(), atol=1e-6), name
     assert all(float(t[:, 8:].abs().max()) == 0 for t in P[5:])  # bias padding stays zero
+    warned = [str(w.message) for w in recwarn if "kernel; using public" in str(w.message)]
+    assert len(warned) == (2 if ops == "public" else 0)  # one line per missing kernel, once
+
+
+def test_the_public_fallback_trains_as_the_private_kernels(monkeypatch):
+    spec, h = RunSpec("case1", "restricted", "improvised", 5), Hyper(episodes=8)
+    fast = train_runs([spec], h)[0]
+    for name in qnet.PRIVATE_OPS:
+        monkeypatch.setitem(qnet.PRIVATE_OPS, name, None)
+    monkeypatch.setattr(qnet, "_warned", set())
+    with pytest.warns(RuntimeWarning, match="using public operations"):
+        slow = train_runs([spec], h)[0]
+    assert slow.moves == fast.moves and fast.moves > h.batch_size  # it learned, the same walk
+    for k in fast.params:
+        assert torch.allclose(slow.params[k], fast.params[k], atol=1e-5), k
 
 
 def test_network_init_is_xavier_normal_with_zero_biases():

@@ -94,6 +94,18 @@ def test_bad_config_stops_before_any_job(wf, override, field):
     assert not (wf / "results").exists()
 
 
+def test_a_config_error_names_where_the_value_came_from(wf):
+    (wf / "mine.yaml").write_text("window: 0\n")
+    for args, source in ((["--configfile", "mine.yaml"], "mine.yaml"),
+                         (["--config", "window=0"], "--config")):
+        p = smk(wf, "-n", "all", *args)
+        line = next(ln for ln in (p.stdout + p.stderr).splitlines() if "config error" in ln)
+        assert p.returncode != 0 and line.startswith(f"config error: {source}: window: "), line
+    p = smk(wf, "-n", "all", "--profile", "profiles/quick", "--config", "dnc={last_episodes: 0}")
+    line = next(ln for ln in (p.stdout + p.stderr).splitlines() if "config error" in ln)
+    assert "config error: --config: dnc/last_episodes: " in line, line
+
+
 def test_runs_of_an_edited_case_layout_stop_the_workflow(wf):
     """The catalogue is not a rule input, so a case edited after training is caught before
     any job: the runs on disk were trained on another layout."""

@@ -16,6 +16,8 @@ from typing import Any
 
 import yaml
 
+from .data import data_file
+
 __all__ = [
     "Case",
     "CaseError",
@@ -83,11 +85,12 @@ class Case:
 
 
 def default_cases_path() -> Path:
-    """The catalogue used when none is given: ``$RADDQN_CASES`` or the repository's file."""
+    """The catalogue used when none is given: ``$RADDQN_CASES`` or the shipped
+    ``config/cases.yaml`` (:func:`raddqn.data.data_file`)."""
     env = os.environ.get("RADDQN_CASES")
     if env:
         return Path(env)
-    return Path(__file__).resolve().parents[2] / "config" / "cases.yaml"
+    return data_file("cases.yaml")
 
 
 def _is_int(v: Any) -> bool:
@@ -190,11 +193,30 @@ def case_from_dict(
             raise ctx.fail(f"{f}.pos", f"{list(pos)} is already taken by {taken[pos]}")
         taken[pos] = f"source {s['name']}"
         sources.append(Source(s["name"], pos, float(s["strength"])))
+    if not _reachable(n, start, exit_, {s.pos for s in sources}):
+        raise ctx.fail("sources", f"the exit {list(exit_)} cannot be reached from the start "
+                       f"{list(start)}: the sources wall it off")
     screened = d.get("screened", False)
     if not isinstance(screened, bool):
         raise ctx.fail("screened", f"expected true or false, got {screened!r}")
     return Case(case_id, d["title"], n, start, exit_, tuple(sources), d["provenance"].strip(),
                 screened)
+
+
+def _reachable(n: int, start, exit_, blocked: set) -> bool:
+    """Whether the exit can be reached from the start by the 8 moves over free cells."""
+    seen, todo = {start}, [start]
+    while todo:
+        x, y = todo.pop()
+        for dx in (-1, 0, 1):
+            for dy in (-1, 0, 1):
+                c = (x + dx, y + dy)
+                if c not in seen and 0 <= c[0] < n and 0 <= c[1] < n and c not in blocked:
+                    if c == exit_:
+                        return True
+                    seen.add(c)
+                    todo.append(c)
+    return False
 
 
 def load_catalogue(path: str | os.PathLike | None = None) -> dict[str, Case]:

@@ -17,6 +17,7 @@ import torch
 import yaml
 from tqdm import tqdm
 
+from . import __version__
 from .bench import add_bench_command
 from .cases import CaseError, get_case, load_catalogue
 from .cli_common import (
@@ -38,7 +39,7 @@ from .core import render_ascii
 from .ground_truth import ground_truth
 from .hyper import EXPLORATIONS, LOG_COLUMN, RELEASE_SEEDS, SYNCS, Hyper, RunSpec
 from .release_log import format_updates, read_log, replay_sync
-from .results import run_dir
+from .results import CheckpointError, run_dir
 from .reward import RewardConfig, exposure_field
 from .runner import train_runs
 from .study import CHECKPOINT_EVERY
@@ -146,8 +147,13 @@ def _train(args, specs, dirs) -> int:
     _check_out_dirs(specs, dirs)
     torch.set_num_threads(args.threads)
     bar = _progress(args, hyper, len(specs))
-    results = train_runs(specs, hyper, args.cases, device, dirs,
-                         checkpoint_every=args.checkpoint_every, progress=bar)
+    try:  # every checkpoint is read before any run trains
+        results = train_runs(specs, hyper, args.cases, device, dirs,
+                             checkpoint_every=args.checkpoint_every, progress=bar)
+    except CheckpointError as e:
+        if bar is not None:
+            bar.close()
+        raise UsageError(str(e)) from None
     if bar is not None:
         bar.close()
     failed = [r for r in results if r.status != "complete"]
@@ -308,6 +314,7 @@ def _train_flags(p):
 def build_parser() -> argparse.ArgumentParser:
     top = Parser(prog="raddqn", description=__doc__.splitlines()[0],
                   formatter_class=argparse.RawDescriptionHelpFormatter)
+    top.add_argument("--version", action="version", version=f"raddqn {__version__}")
     sub = top.add_subparsers(dest="command", required=True, parser_class=Parser)
 
     p = sub.add_parser("cases", help="list the case ids of the catalogue, one a line")

@@ -108,7 +108,8 @@ def read_yaml(path, what: str):
 
 def add_cases_flag(p) -> None:
     p.add_argument("--cases", metavar="PATH", default=None,
-                   help="case catalogue YAML (default: config/cases.yaml of this repository)")
+                   help="case catalogue YAML (default: $RADDQN_CASES, else the shipped "
+                   "config/cases.yaml)")
 
 
 def add_reward_flags(p) -> None:

@@ -22,12 +22,13 @@ from .cases import get_case
 from .check import check_table, format_check, load_reference, write_reference
 from .cli_common import UsageError, add_cases_flag, positive_int, probability
 from .compare import paper_check, paper_comparison
+from .data import data_file
 from .fidelity import default_fidelity_path, load_fidelity, to_csv
 from .fidelity import to_markdown as fidelity_markdown
 from .figures import FIGURES, Results, draw
-from .greedy import regreedy
+from .greedy import recompute_greedy
 from .hyper import EXPLORATIONS, SYNCS, VARIANTS
-from .results import atomic_write, run_progress
+from .results import atomic_write, run_progress, write_greedy
 from .study import (
     BOOTSTRAP_RESAMPLES,
     BOOTSTRAP_SEED,
@@ -194,6 +195,10 @@ def cmd_figure(args) -> int:
     if args.variant != "best" and (e not in EXPLORATIONS or s not in SYNCS):
         raise UsageError(f"--variant {args.variant}: expected best or EXPLORATION-SYNC (one of "
                          f"{', '.join(f'{x}-{y}' for x, y in VARIANTS)})")
+    out = Path(args.out)
+    if out.is_dir() or (out.parent.exists() and not out.parent.is_dir()):
+        raise UsageError(f"--out {args.out}: expected a PNG file path, got "
+                         f"{'a directory' if out.is_dir() else 'a path under a file'}")
     try:
         draw(args.name, Results(args.results, args.cases, args.window, args.variant), args.out)
     except FileNotFoundError as e:
@@ -210,14 +215,18 @@ def progress_table(rows, now: float) -> str:
              f"{'updated':>9}  errors"]
     for key in sorted(groups):
         g = groups[key]
-        n = {s: sum(r["state"] == s for r in g) for s in ("complete", "error", "running")}
+        n = {s: sum(r["state"] == s for r in g)
+             for s in ("complete", "error", "running", "unreadable checkpoint")}
         live = [r for r in g if r["state"] != "complete"]
         reach = (f"{min(r['episodes'] for r in live)}-{max(r['episodes'] for r in live)}"
                  if live else "-")
         age = now - max(r["updated"] for r in g)
         ago = f"{age / 60:.0f} min ago" if age < 6000 else f"{age / 3600:.0f} h ago"
+        bad = [f"{n['error']} failed"] if n["error"] else []
+        bad += ([f"{n['unreadable checkpoint']} unreadable checkpoint"]
+                if n["unreadable checkpoint"] else [])
         lines.append(f"{key:<28} {n['complete']:>4}/{len(g):<3} {n['running']:>7} {reach:>17} "
-                     f"{ago:>9}  {n['error'] or ''}")
+                     f"{ago:>9}  {', '.join(bad)}")
     done = sum(r["state"] == "complete" for r in rows)
     lines.append(f"{done} of {len(rows)} run directories complete")
     return "\n".join(lines) + "\n"
@@ -238,12 +247,15 @@ def cmd_regreedy(args) -> int:
     for d in dirs:
         if not (d / "run.json").exists() or not (d / "model.pt").exists():
             raise UsageError(f"{d}: not a finished run directory (needs run.json and model.pt)")
-    reached = 0
-    for d in dirs:
+    new = {}
+    for d in dirs:  # every directory is checked (and its walk computed) before any is written
         try:
-            g = regreedy(d)
+            new[d] = recompute_greedy(d)
         except ValueError as e:
             raise UsageError(str(e)) from None
+    reached = 0
+    for d, g in new.items():
+        write_greedy(d, g)
         reached += g["won"]
         if not args.quiet:
             print(f"{d}: {'reaches E' if g['won'] else 'misses E'} in {g['steps']} moves, "
@@ -296,7 +308,8 @@ def add_study_commands(sub) -> None:
     p = sub.add_parser("compare", help="the paper against the reproduction (Markdown)")
     p.add_argument("--runs", required=True, metavar="CSV")
     p.add_argument("--table", required=True, metavar="CSV", help="our table2.csv")
-    p.add_argument("--paper", default="config/paper/table2.csv", metavar="CSV")
+    p.add_argument("--paper", default=str(data_file("paper", "table2.csv")), metavar="CSV",
+                   help="the paper's Table II (default: the shipped config/paper/table2.csv)")
     p.add_argument("--ground-truth", nargs="+", required=True, metavar="JSON")
     p.add_argument("--episodes", metavar="CSV",
                    help="the summary's episodes.csv.gz (for the convergence-speed claim)")
@@ -350,7 +363,8 @@ def add_study_commands(sub) -> None:
 
     p = sub.add_parser("paper-check", help="our Table II against the paper's, cell by cell")
     p.add_argument("--table", required=True, metavar="CSV", help="our table2.csv")
-    p.add_argument("--paper", default="config/paper/table2.csv", metavar="CSV")
+    p.add_argument("--paper", default=str(data_file("paper", "table2.csv")), metavar="CSV",
+                   help="the paper's Table II (default: the shipped config/paper/table2.csv)")
     p.add_argument("--tolerance", type=float, default=PAPER_TOLERANCE,
                    help=f"|ours - paper| allowed per cell (default {PAPER_TOLERANCE})")
     p.add_argument("--strict", action="store_true", help="exit 1 when a cell differs")

@@ -63,7 +63,8 @@ class RadGridEnv(gym.Env):
       left (``info["failure"]`` is ``"move_limit"`` or ``"dead_end"``). Failures are truncations
       because the release bootstraps through them (it stores them with done = False).
 
-    ``info``: ``position`` (x, y), ``action_mask`` (8 booleans), ``exposure`` of the cell
+    ``info``: ``position`` (x, y), ``action_mask`` (8 ``np.int8``, 1 for a valid move, as
+    ``action_space.sample(mask=...)`` takes it), ``exposure`` of the cell
     entered, ``won``, ``failure`` ("", "move_limit" or "dead_end"), ``moves``, and after a step
     ``action`` (the move made) and ``invalid_action``.
 
@@ -118,7 +119,8 @@ class RadGridEnv(gym.Env):
     def _info(self, exposure: float = 0.0, won: bool = False, failure: str = "", **kw) -> dict:
         return {
             "position": self._xy(),
-            "action_mask": self.core.mask[0].numpy().copy(),
+            # np.int8, 1 for a valid move: the mask format of action_space.sample(mask=...)
+            "action_mask": self.core.mask[0].numpy().astype(np.int8),
             "exposure": exposure,
             "won": won,
             "failure": failure,

@@ -12,6 +12,8 @@ import csv
 import io
 from pathlib import Path
 
+from .data import data_file
+
 __all__ = ["COLUMNS", "HEADERS", "default_fidelity_path", "load_fidelity", "to_markdown",
            "to_csv"]
 
@@ -38,8 +40,8 @@ workflow report shows the same table. Edit the CSV, not this page.
 
 
 def default_fidelity_path() -> Path:
-    """The repository's ``config/paper/fidelity.csv``."""
-    return Path(__file__).resolve().parents[2] / "config" / "paper" / "fidelity.csv"
+    """The shipped ``config/paper/fidelity.csv``."""
+    return data_file("paper", "fidelity.csv")
 
 
 def load_fidelity(path=None) -> list[dict[str, str]]:

@@ -18,11 +18,11 @@ import torch
 from .cases import Case, get_case
 from .core import GridBatch
 from .hyper import Hyper
-from .qnet import STATE_DICT_NAMES
+from .qnet import STATE_DICT_NAMES, state_dict_problem
 from .results import write_greedy
 from .reward import discounted_return
 
-__all__ = ["GREEDY_OBSERVATIONS", "greedy_path", "greedy_summary", "regreedy"]
+__all__ = ["GREEDY_OBSERVATIONS", "greedy_path", "greedy_summary", "recompute_greedy", "regreedy"]
 
 GREEDY_OBSERVATIONS = ("mean", "noisy", "clean")
 
@@ -79,15 +79,38 @@ def greedy_summary(params: dict[str, torch.Tensor], case: Case, hyper: Hyper | N
             "noisy_walks": noisy_walks, "noisy_win_rate": sum(noisy) / noisy_walks}
 
 
-def regreedy(directory) -> dict:
-    """Recompute a finished run's ``greedy.json`` from its ``model.pt`` and ``run.json`` (the
-    trained weights, case and hyperparameters), with the current greedy-walk rule."""
+def recompute_greedy(directory) -> dict:
+    """A finished run's ``greedy.json`` computed again from its ``model.pt`` and ``run.json``
+    (the trained weights, case and hyperparameters) with the current greedy-walk rule; nothing
+    is written. A bad file raises ``ValueError`` with one line naming it."""
     d = Path(directory)
-    info = json.loads((d / "run.json").read_text())
-    if info.get("status") != "complete":
-        raise ValueError(f"{d}: run is not complete")
-    params = torch.load(d / "model.pt", weights_only=True)
-    g = greedy_summary(params, get_case(info["case"]), Hyper.from_dict(info["hyper"]),
-                       seed=int(info["seed"]))
-    write_greedy(d, g)
+    info_p, model_p = d / "run.json", d / "model.pt"
+    try:
+        info = json.loads(info_p.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise ValueError(f"{info_p}: not a readable run.json ({e})") from None
+    if not isinstance(info, dict) or not {"case", "hyper", "seed", "status"} <= set(info):
+        raise ValueError(f"{info_p}: not a run.json (needs case, hyper, seed and status)")
+    if info["status"] != "complete":
+        raise ValueError(f"{d}: run is not complete (status {info['status']!r})")
+    try:
+        case, h = get_case(info["case"]), Hyper.from_dict(info["hyper"])
+        seed = int(info["seed"])
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{info_p}: {e}") from None
+    try:
+        params = torch.load(model_p, weights_only=True)
+    except Exception as e:  # a truncated or foreign file: zip, pickle or torch errors alike
+        raise ValueError(f"{model_p}: not a readable model ({type(e).__name__}: "
+                         f"{str(e).splitlines()[0] if str(e) else 'no detail'})") from None
+    problem = state_dict_problem(params, (case.n_sources + 2) * case.grid_size ** 2, h.hidden)
+    if problem:
+        raise ValueError(f"{model_p}: not this run's network: {problem}")
+    return greedy_summary(params, case, h, seed=seed)
+
+
+def regreedy(directory) -> dict:
+    """Rewrite a finished run's ``greedy.json`` (:func:`recompute_greedy`)."""
+    g = recompute_greedy(directory)
+    write_greedy(Path(directory), g)
     return g

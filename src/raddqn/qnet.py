@@ -13,6 +13,7 @@ affect each other's numbers. The input plane layout and its noise are the releas
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 
 import torch
@@ -20,7 +21,28 @@ import torch
 from .core import ACTIONS
 from .hyper import Hyper
 
-__all__ = ["MLP", "forward", "mse_grad", "adam_step"]
+__all__ = ["MLP", "forward", "mse_grad", "adam_step", "PRIVATE_OPS", "STATE_DICT_NAMES",
+           "state_dict_problem"]
+
+#: the private torch kernels the fast path uses; without them (another torch) the public
+#: equivalents below run instead, after one warning line (same maths, other rounding)
+PRIVATE_OPS = {
+    "fused_adam": getattr(torch, "_fused_adam_", None),
+    "leaky_relu_backward": getattr(getattr(torch.ops, "aten", None), "leaky_relu_backward", None),
+}
+_warned: set[str] = set()
+
+
+def _private(name: str):
+    """The private op ``name``, or None (with one warning line the first time) when this torch
+    lacks it."""
+    op = PRIVATE_OPS.get(name)
+    if op is None and name not in _warned:
+        _warned.add(name)
+        warnings.warn(f"raddqn: torch {torch.__version__} has no {name} kernel; using public "
+                      "operations instead (slower, and the last bits of a run may differ)",
+                      RuntimeWarning, stacklevel=3)
+    return op
 
 
 class MLP:
@@ -73,12 +95,49 @@ class MLP:
 STATE_DICT_NAMES = ("0.weight", "0.bias", "2.weight", "2.bias", "4.weight", "4.bias")
 
 
+def state_dict_problem(params, d_in: int, hidden: tuple[int, int],
+                       n_out: int = len(ACTIONS)) -> str | None:
+    """Why ``params`` is not one run's network D -> H1 -> H2 -> 8 (``nn.Sequential`` names,
+    (out, in) weights), or None."""
+    if not isinstance(params, dict):
+        return f"expected a state dict, got {type(params).__name__}"
+    h1, h2 = hidden
+    want = dict(zip(STATE_DICT_NAMES, [(h1, d_in), (h1,), (h2, h1), (h2,), (n_out, h2),
+                                        (n_out,)], strict=True))
+    if set(params) != set(want):
+        return f"expected the parameters {', '.join(want)}, got {', '.join(map(str, params))}"
+    for name, shape in want.items():
+        t = params[name]
+        if not isinstance(t, torch.Tensor) or tuple(t.shape) != shape:
+            got = tuple(t.shape) if isinstance(t, torch.Tensor) else type(t).__name__
+            return f"{name} should have shape {shape}, has {got}"
+    return None
+
+
 def adam_step(params, grads, exp_avg, exp_avg_sq, step: torch.Tensor, h: Hyper) -> None:
     """One Adam step (PyTorch's update, no weight decay) of every run at once; ``step`` is
     the step count after this update. Elementwise, so runs cannot affect each other."""
-    torch._fused_adam_(params, grads, exp_avg, exp_avg_sq, [], [step] * len(params), lr=h.lr,
-                       beta1=h.adam_betas[0], beta2=h.adam_betas[1], weight_decay=0.0,
-                       eps=h.adam_eps, amsgrad=False, maximize=False)
+    fused = _private("fused_adam")
+    b1, b2 = h.adam_betas
+    if fused is not None:
+        fused(params, grads, exp_avg, exp_avg_sq, [], [step] * len(params), lr=h.lr, beta1=b1,
+              beta2=b2, weight_decay=0.0, eps=h.adam_eps, amsgrad=False, maximize=False)
+        return
+    t = float(step)
+    c1, c2 = 1 - b1 ** t, 1 - b2 ** t
+    for p, g, m, v in zip(params, grads, exp_avg, exp_avg_sq, strict=True):
+        m.lerp_(g, 1 - b1)
+        v.mul_(b2).addcmul_(g, g, value=1 - b2)
+        p.addcdiv_(m, v.sqrt().div_(math.sqrt(c2)).add_(h.adam_eps), value=-h.lr / c1)
+
+
+def _leaky_relu_backward(grad, z, slope: float):
+    """dL/dz of LeakyReLU(z) given dL/d(output): ``grad`` where z > 0, ``slope * grad``
+    elsewhere."""
+    op = _private("leaky_relu_backward")
+    if op is not None:
+        return op(grad, z, slope, False)
+    return torch.where(z > 0, grad, grad * slope)
 
 
 def forward(views, x: torch.Tensor, slope: float, keep: bool = False):
@@ -111,11 +170,11 @@ def mse_grad(views, grads, x, a, y, slope: float) -> torch.Tensor:
     torch.bmm(h2.transpose(1, 2), dq, out=gW3)  # weight gradients: contiguous outputs
     gb3.copy_(dq.sum(1))
     dz2 = torch.bmm(dq, W3.transpose(1, 2))
-    dz2 = torch.ops.aten.leaky_relu_backward(dz2, z2, slope, False)
+    dz2 = _leaky_relu_backward(dz2, z2, slope)
     torch.bmm(h1.transpose(1, 2), dz2, out=gW2)
     gb2.copy_(dz2.sum(1))
     dz1 = torch.bmm(dz2, W2.transpose(1, 2))
-    dz1 = torch.ops.aten.leaky_relu_backward(dz1, z1, slope, False)
+    dz1 = _leaky_relu_backward(dz1, z1, slope)
     torch.bmm(x.transpose(1, 2), dz1, out=gW1)
     gb1.copy_(dz1.sum(1))
     return loss

@@ -37,7 +37,7 @@ from .hyper import LOG_COLUMN, LOG_FIELDS
 
 __all__ = ["EPISODE_COLUMNS", "run_dir", "atomic_write", "write_run", "load_episodes",
            "episode_paths", "save_checkpoint", "load_checkpoint", "CHECKPOINT", "PROGRESS",
-           "write_progress", "run_progress", "write_greedy"]
+           "write_progress", "run_progress", "write_greedy", "CheckpointError"]
 
 EPISODE_COLUMNS = (
     "episode", "steps", "win", "return", "discounted_return", "return_per_step", "epsilon",
@@ -178,17 +178,31 @@ def save_checkpoint(directory, state: dict) -> None:
     atomic_write(Path(directory) / CHECKPOINT, lambda t: torch.save(state, t))
 
 
+class CheckpointError(ValueError):
+    """A checkpoint that cannot be read (truncated, or not one of ours)."""
+
+
 def load_checkpoint(directory) -> dict | None:
+    """A run directory's checkpoint, None when it has none; an unreadable one raises
+    :class:`CheckpointError` naming the file."""
     p = Path(directory) / CHECKPOINT
     if not p.exists():
         return None
-    return torch.load(p, weights_only=True)
+    try:
+        st = torch.load(p, weights_only=True)
+    except Exception as e:  # a truncated or foreign file: zip, pickle or torch errors alike
+        raise CheckpointError(f"{p}: unreadable checkpoint ({type(e).__name__}); delete it to "
+                              "train this run from its start") from None
+    if not isinstance(st, dict) or "scalars" not in st or "identity" not in st:
+        raise CheckpointError(f"{p}: not a raddqn checkpoint; delete it to train this run "
+                              "from its start")
+    return st
 
 
 def run_progress(root) -> list[dict]:
     """Where every run under ``root`` (``results/runs``) stands: one dict per run directory
     with ``run``, ``state`` (complete, error, running: it has noted progress or saved a
-    checkpoint, or started), ``episodes`` done (from run.json, else the newer of progress.json
+    checkpoint, "unreadable checkpoint", or started), ``episodes`` done (from run.json, else the newer of progress.json
     and the checkpoint) and ``updated`` (mtime, s)."""
     rows = []
     for d in sorted(Path(root).glob("*/*-*/seed*")):
@@ -206,8 +220,11 @@ def run_progress(root) -> list[dict]:
                          "episodes": int(json.loads(note.read_text())["episodes"]),
                          "updated": note.stat().st_mtime})
         elif ck.exists():
-            st = torch.load(ck, weights_only=True, mmap=True)
-            rows.append({"run": run, "state": "running", "episodes": int(st["ep"]),
+            try:
+                episodes, state = int(torch.load(ck, weights_only=True, mmap=True)["ep"]), "running"
+            except Exception:  # truncated or foreign: shown, not fatal (train-batch names it)
+                episodes, state = 0, "unreadable checkpoint"
+            rows.append({"run": run, "state": state, "episodes": episodes,
                          "updated": ck.stat().st_mtime})
         else:
             rows.append({"run": run, "state": "started", "episodes": 0,
