@@ -186,7 +186,7 @@ def _progress(args, hyper, n_runs):
         if tr.R:  # the runs still training: finished episodes, the current one, recent wins
             real = tr.real
             done += int(tr.ep[real].sum())
-            moves += int(tr.logs[real][..., LOG_COLUMN["steps"]].sum() + tr.env.moves[real].sum())
+            moves += int(tr.logs[..., LOG_COLUMN["steps"]][real].sum() + tr.env.moves[real].sum())
             last["win"] = f"{tr.win_hist[real].float().mean().item():.2f}"
         bar.update(done - bar.n)
         if not start:

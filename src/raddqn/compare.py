@@ -434,7 +434,7 @@ def paper_comparison(runs: pd.DataFrame, t: pd.DataFrame, paper: pd.DataFrame, g
                                       if case in screened else ""), "",
               "| variant | paper | ours | paper in our CI | DNC paper | DNC ours | same sign |",
               "|---|---|---|---|---|---|---|"]
-        pv, signs, dnc_agree, inside, n_num = [], 0, 0, 0, 0
+        pv, ov, signs, dnc_agree, inside, n_num = [], [], 0, 0, 0, 0
         for v in VARIANTS:
             r = _cell(t, case, v)
             q = p[(p["exploration"] == v[0]) & (p["sync"] == v[1])].iloc[0]
@@ -446,13 +446,12 @@ def paper_comparison(runs: pd.DataFrame, t: pd.DataFrame, paper: pd.DataFrame, g
             inside += bool(pin)
             n_num += pin is not None
             pv.append(-math.inf if q["paper_dnc"] else q["paper"])
+            ov.append(-math.inf if r["dnc"] else r["mean"])
             L.append(f"| {_label(v)} | {q['value']} | {fmt(r['mean'])} "
                      f"[{fmt(r['ci_low'])}, {fmt(r['ci_high'])}] | "
                      f"{'n/a' if pin is None else ('yes' if pin else 'no')} | "
                      f"{'yes' if q['paper_dnc'] else 'no'} | {'yes' if r['dnc'] else 'no'} | "
                      f"{'yes' if same else ('n/a' if q['paper_dnc'] else 'no')} |")
-        ov = [-math.inf if _cell(t, case, v)["dnc"] else _cell(t, case, v)["mean"]
-              for v in VARIANTS]
         big = 1e9
         tau = kendall_tau([x if x > -math.inf else -big for x in pv],
                           [x if x > -math.inf else -big for x in ov])

@@ -59,20 +59,22 @@ class Results:
         configured one, or Table II's best non-DNC variant (only when every variant is DNC,
         the best of those, said so in the title)."""
         if self.variant is not None:
-            t = table2(self.runs(cid), "mean_reward_per_step", [cid], resamples=10)
-            row = t[(t["exploration"] == self.variant[0]) & (t["sync"] == self.variant[1])]
-            return self.variant, bool(len(row) and row["dnc"].iloc[0])
-        return _best_variant(self.runs(cid), cid)
+            return self.variant, self.dnc(cid, self.variant)
+        return _best_of(self.table(cid))
 
-    def variant_title(self, cid, variant=None) -> str:
+    @cache  # noqa: B019
+    def table(self, cid) -> pd.DataFrame:
+        """The case's Table II rows (means and DNC flags; the intervals are not used here)."""
+        return table2(self.runs(cid), "mean_reward_per_step", [cid], resamples=10)
+
+    def dnc(self, cid, variant) -> bool:
+        return bool(_sel(self.table(cid), variant)["dnc"].any())
+
+    def variant_title(self, cid, variant) -> str:
         """"exp_r & S_v, 4/5 seeds reach E" (", DNC" when it did not converge)."""
-        v, dnc = (variant, None) if variant is not None else self.representative(cid)
-        sel = _sel(self.runs(cid), v)
-        if dnc is None:
-            t = table2(self.runs(cid), "mean_reward_per_step", [cid], resamples=10)
-            dnc = bool(_sel(t, v)["dnc"].any())
-        return (f"{_vname(v)}, {int(sel['greedy_won'].astype(bool).sum())}/{len(sel)} seeds "
-                f"reach E{', DNC' if dnc else ''}")
+        sel = _sel(self.runs(cid), variant)
+        return (f"{_vname(variant)}, {int(sel['greedy_won'].astype(bool).sum())}/{len(sel)} "
+                f"seeds reach E{', DNC' if self.dnc(cid, variant) else ''}")
 
     def case(self, cid):
         return get_case(cid, self.cases_file)
@@ -275,8 +277,7 @@ def fig2(R: Results, cases):
 
 def _variant_label_line(R, cid, v):
     """A curve's legend entry: the variant, "DNC" when it did not converge."""
-    t = table2(R.runs(cid), "mean_reward_per_step", [cid], resamples=10)
-    return _vname(v) + (" (DNC)" if bool(_sel(t, v)["dnc"].any()) else "")
+    return _vname(v) + (" (DNC)" if R.dnc(cid, v) else "")
 
 
 def fig3(R: Results, cases):
@@ -374,12 +375,17 @@ def _wins(ax, ep, R, title, variant):
     ax.legend(fontsize=7)
 
 
+def _win_steps(g: pd.DataFrame) -> np.ndarray:
+    """The steps of one seed's winning episodes, in episode order."""
+    return g[g["win"] == 1].sort_values("episode")["steps"].to_numpy()
+
+
 def _winsteps(ax, ep, gt, window):
     from matplotlib.ticker import MaxNLocator
 
     drawn = 0
     for seed, g in ep.groupby("seed"):
-        w = g[g["win"] == 1].sort_values("episode")["steps"].to_numpy()
+        w = _win_steps(g)
         if not len(w):
             continue
         drawn += 1
@@ -427,14 +433,14 @@ def _turns(path) -> list[int]:
     return [i for i in range(1, len(d)) if not np.array_equal(d[i], d[i - 1])]
 
 
-def _variant_curves(ax, R, cid, column, scale=1.0, clip=None, legend=True):
+def _variant_curves(ax, R, cid, column, scale=1.0, clip=None):
     """One curve per variant: colour the exploration, S_v solid, S_improv dashed."""
     eps = R.episodes(cid)
     for v in VARIANTS:
         ep = _sel(eps, v)
         if len(ep):
             _band(ax, _per_seed(ep, column, R.window, scale),
-                  label=_variant_label_line(R, cid, v) if legend else None, colour=COLOURS[v],
+                  label=_variant_label_line(R, cid, v), colour=COLOURS[v],
                   ls=SYNC_STYLES[v[1]], lw=1.2, clip=clip, alpha=0.06)
 
 
@@ -460,8 +466,7 @@ def _winsteps_by_variant(ax, R, cid):
     top = float(eps["steps"].max()) if len(eps) else None  # the move limit: steps cannot pass it
     drawn = 0
     for v in VARIANTS:
-        rows = [moving_average(g[g["win"] == 1].sort_values("episode")["steps"].to_numpy(),
-                               R.window) for _, g in _sel(eps, v).groupby("seed")]
+        rows = [moving_average(_win_steps(g), R.window) for _, g in _sel(eps, v).groupby("seed")]
         rows = [r for r in rows if len(r)]
         if not rows:
             continue
@@ -628,7 +633,11 @@ def optimality_gap(R: Results, cases):
 def _best_variant(runs: pd.DataFrame, cid: str) -> tuple[tuple[str, str], bool]:
     """Table II's best variant of a case (highest mean reward per step among the non-DNC
     variants) and whether every variant is DNC (then the highest mean of all)."""
-    t = table2(runs, "mean_reward_per_step", [cid], resamples=10)
+    return _best_of(table2(runs, "mean_reward_per_step", [cid], resamples=10))
+
+
+def _best_of(t: pd.DataFrame) -> tuple[tuple[str, str], bool]:
+    """:func:`_best_variant` of a case's Table II rows."""
     ok = t[~t["dnc"]]
     r = (ok if len(ok) else t).sort_values("mean", ascending=False, kind="stable").iloc[0]
     return (r["exploration"], r["sync"]), not len(ok)
@@ -651,7 +660,7 @@ def paths_overview(R: Results, cases):
     for cid, ax in panels:
         case, gt, runs = R.case(cid), R.gt(cid), R.runs(cid)
         _exposure(ax, fig, case)
-        best, _ = _best_variant(runs, cid)
+        best, _ = _best_of(R.table(cid))
         _ground_truth_paths(ax, gt, "Dijkstra")
         for i, p in enumerate(_paths_of(_sel(runs, best))):
             _path(ax, np.asarray(p) + (i - 2) * 0.04, outline=True, lw=1.1, ms=0,
