@@ -258,3 +258,14 @@ def test_seed_insensitivity_needs_a_small_spread_over_seeds():
     assert _claim(steady, t, {}, name) == "holds"
     spread = _runs(mean_reward_per_step={v: [0.1, 0.5, 0.9] for v in VARIANTS})
     assert _claim(spread, t, {}, name) == "does not hold"
+
+
+def test_lower_moving_variance_flips_the_convergence_claim():
+    name = ("RadDQN's reward curves converge faster and with lower moving variance than "
+            "vanilla DQN")
+    sd = {v: (0.3 if v[0] == "vanilla" else 0.1) for v in VARIANTS}
+    runs = _runs(moving_sd_late=sd)
+    t = table2(runs, "mean_reward_per_step", ["case1"], resamples=200)
+    assert _claim(runs, t, {}, name) == "holds"
+    runs = _runs(moving_sd_late={v: 0.4 - x for v, x in sd.items()})
+    assert _claim(runs, t, {}, name) == "does not hold"
