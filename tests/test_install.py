@@ -4,6 +4,7 @@ repository: the catalogue and the paper's tables travel as package data (raddqn.
 Builds and installs for real (about a minute): marked ``install``, run by ``.ci/run``."""
 
 import json
+import os
 import subprocess
 import sys
 import venv
@@ -16,8 +17,9 @@ REPO = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.install
 
 
-def _run(args, cwd, timeout=900):
-    p = subprocess.run(args, cwd=cwd, capture_output=True, text=True, timeout=timeout)
+def _run(args, cwd, timeout=900, env_extra=None):
+    env = {**os.environ, **(env_extra or {})}
+    p = subprocess.run(args, cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env)
     assert p.returncode == 0, (args, p.stdout[-2000:], p.stderr[-2000:])
     return p.stdout
 
@@ -45,3 +47,7 @@ def test_the_wheel_works_outside_the_repository(tmp_path):
                work)
     assert out.split() == ["(400,)", "3"]
     assert "exploration peek" in _run([str(bin_ / "raddqn"), "fidelity"], work)
+    # the fused step's source travels in the wheel and builds from there (a fresh cache)
+    built = _run([str(py), "-c", "from raddqn import fused; print(fused.resolve_step('fused'))"],
+                 work, env_extra={"RADDQN_BUILD_DIR": str(tmp_path / "build")})
+    assert built.strip() == "fused" and list((tmp_path / "build").glob("fused_step-*.so"))

@@ -79,12 +79,12 @@ def test_adam_steps_match_torch_adam(ops, recwarn):
 
 def test_the_public_fallback_trains_as_the_private_kernels(monkeypatch):
     spec, h = RunSpec("case1", "restricted", "improvised", 5), Hyper(episodes=8)
-    fast = train_runs([spec], h)[0]
+    fast = train_runs([spec], h, step="reference")[0]  # the reference step uses them
     for name in qnet.PRIVATE_OPS:
         monkeypatch.setitem(qnet.PRIVATE_OPS, name, None)
     monkeypatch.setattr(qnet, "_warned", set())
     with pytest.warns(RuntimeWarning, match="using public operations"):
-        slow = train_runs([spec], h)[0]
+        slow = train_runs([spec], h, step="reference")[0]
     assert slow.moves == fast.moves and fast.moves > h.batch_size  # it learned, the same walk
     for k in fast.params:
         assert torch.allclose(slow.params[k], fast.params[k], atol=1e-5), k

@@ -16,6 +16,9 @@ from raddqn.runner import train_runs
 from raddqn.sync import improvised_gates
 from raddqn.train import Trainer
 
+#: the guarantees below hold for both training steps (raddqn.fused; tests/test_fused.py)
+BOTH_STEPS = pytest.mark.parametrize("step", ["fused", "reference"])
+
 
 def test_trainer_keeps_algorithm_2_gates_current_between_episode_ends():
     """The trainer computes Algorithm 2's episode-level half only when an episode ends (and
@@ -54,23 +57,25 @@ def _same(a, b):
         assert torch.equal(a.params[k], b.params[k]), k
 
 
-def test_same_seed_twice_is_identical_and_other_seed_differs():
+@BOTH_STEPS
+def test_same_seed_twice_is_identical_and_other_seed_differs(step):
     s = RunSpec("case1", "partial", "improvised", 7)
-    a, b = train_runs([s], SMALL)[0], train_runs([s], SMALL)[0]
+    a, b = train_runs([s], SMALL, step=step)[0], train_runs([s], SMALL, step=step)[0]
     _same(a, b)
-    c = train_runs([RunSpec("case1", "partial", "improvised", 8)], SMALL)[0]
+    c = train_runs([RunSpec("case1", "partial", "improvised", 8)], SMALL, step=step)[0]
     assert not np.array_equal(a.logs, c.logs)
 
 
-def test_a_run_does_not_depend_on_its_batch():
+@BOTH_STEPS
+def test_a_run_does_not_depend_on_its_batch(step):
     target = RunSpec("case1", "restricted", "improvised", 3007)
-    alone = train_runs([target], SMALL)[0]
+    alone = train_runs([target], SMALL, step=step)[0]
     others = [RunSpec("case2", "vanilla", "vanilla", 1), RunSpec("case1", "partial", "vanilla", 2),
               RunSpec("case2", "restricted", "improvised", 3007)]
-    batch = train_runs([others[0], target, others[1], others[2]], SMALL)
+    batch = train_runs([others[0], target, others[1], others[2]], SMALL, step=step)
     _same(alone, batch[1])
     # and the other runs of the batch match their own solo runs too
-    _same(batch[0], train_runs([others[0]], SMALL)[0])
+    _same(batch[0], train_runs([others[0]], SMALL, step=step)[0])
     # the sync and exploration rules really ran: updates and conversions happened
     syncs = [LOG_COLUMN[k] for k in ("sync_fast", "sync_slow", "sync_regular")]
     assert alone.logs[:, syncs].sum() > 0 and alone.logs[:, LOG_COLUMN["n_converted"]].sum() > 0
@@ -86,9 +91,10 @@ def test_progress_callback_sees_every_finished_episode():
     assert len(seen) >= 2 and seen[-1] == 60 and seen[0] < 60
 
 
-def test_kill_and_resume_gives_identical_results(tmp_path):
+@BOTH_STEPS
+def test_kill_and_resume_gives_identical_results(tmp_path, step):
     specs = [RunSpec("case2", "partial", "improvised", 11), RunSpec("case2", "vanilla", "vanilla", 12)]
-    ref = train_runs(specs, SMALL)
+    ref = train_runs(specs, SMALL, step=step)
     dirs = [tmp_path / "a", tmp_path / "b"]
 
     class Kill(Exception):
@@ -100,11 +106,11 @@ def test_kill_and_resume_gives_identical_results(tmp_path):
 
     with pytest.raises(Kill):
         train_runs(specs, SMALL, out_dirs=dirs, checkpoint_every=20,
-                   progress=kill_after_checkpoint)
+                   progress=kill_after_checkpoint, step=step)
     assert not (dirs[0] / "run.json").exists()
     ck = rio.load_checkpoint(dirs[0])
     assert int(ck["scalars"][0]) > 0
-    resumed = train_runs(specs, SMALL, out_dirs=dirs, checkpoint_every=20)
+    resumed = train_runs(specs, SMALL, out_dirs=dirs, checkpoint_every=20, step=step)
     for a, b in zip(ref, resumed, strict=True):
         _same(a, b)
     assert not (dirs[0] / rio.CHECKPOINT).exists()  # removed once complete
@@ -124,16 +130,17 @@ def test_a_stale_checkpoint_of_another_configuration_is_ignored(tmp_path):
     _same(got, train_runs([spec], Hyper(episodes=40))[0])
 
 
-def test_a_diverging_run_fails_alone_with_a_clear_error():
+@BOTH_STEPS
+def test_a_diverging_run_fails_alone_with_a_clear_error(step):
     base = get_case("case1").to_dict()
     hot = dict(base, id="hot", sources=[dict(base["sources"][0], strength=3e38),
                                          base["sources"][1]])
     ok = RunSpec("case1", "restricted", "vanilla", 1)
-    res = train_runs([RunSpec(hot, "vanilla", "vanilla", 1), ok], Hyper(episodes=30))
+    res = train_runs([RunSpec(hot, "vanilla", "vanilla", 1), ok], Hyper(episodes=30), step=step)
     assert res[0].status == "error" and "NaN or infinite" in res[0].error
     assert "hot/vanilla-vanilla/seed1" in res[0].error
     assert res[1].status == "complete"
-    _same(res[1], train_runs([ok], Hyper(episodes=30))[0])
+    _same(res[1], train_runs([ok], Hyper(episodes=30), step=step)[0])
 
 
 def test_outputs_are_written_in_open_formats(tmp_path):
@@ -158,7 +165,8 @@ def test_outputs_are_written_in_open_formats(tmp_path):
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
 
 
-def test_learning_check_case1_restricted():
+@BOTH_STEPS
+def test_learning_check_case1_restricted(step):
     """A real-learning guard on four seeds: a few hundred episodes of case1 with restricted
     exploration learn (high win rate, every greedy path reaches E); with lr = 0 they do not.
 
@@ -171,7 +179,7 @@ def test_learning_check_case1_restricted():
 
     def score(lr):
         h = Hyper(episodes=400, lr=lr)
-        res = train_runs(specs, h)
+        res = train_runs(specs, h, step=step)
         wins = np.mean([r.logs[-100:, LOG_COLUMN["win"]].mean() for r in res])
         reach = sum(greedy_path(r.params, r.case, h)[2] for r in res)
         return wins, reach

@@ -7,7 +7,13 @@
 For each: wall time, seconds per run, moves per second, milliseconds per lockstep tick (a
 fresh batch ticks as often as its longest run moves), and the matrix-multiply work of the runs
 (counted from the network shapes and the moves made) as a fraction of a peak fp32 GEMM rate
-measured in the same process. (c) trains one batch per (grid size, source count) group and
+measured in the same process.
+
+``--step`` picks the training step (:mod:`raddqn.fused`); ``--compare`` trains each benchmark
+with the reference and the fused step alternately (``--repeat`` pairs, on the same work) and
+prints both rows and the ratio of their rates; ``--profile`` prints where each step's time
+goes (the fused step's own phase clock; PyTorch's profiler's top operations for the reference,
+which itself slows the reference down). (c) trains one batch per (grid size, source count) group and
 prints a line per group as it finishes: one after another, or with ``--jobs N`` in N processes
 at once (on a GPU the groups then share the device; on a CPU each process gets
 threads / N torch threads).
@@ -24,10 +30,12 @@ from typing import NamedTuple
 import torch
 
 from .cases import get_case
-from .cli_common import UsageError, add_cases_flag, positive_int, resolve_device
+from .cli_common import UsageError, add_cases_flag, checked_step, positive_int, resolve_device
+from .fused import FusedTrainer, resolve_step
 from .hyper import RELEASE_SEEDS, VARIANTS, Hyper, RunSpec
 from .runner import train_runs
 from .study import PAPER_CASES
+from .train import Trainer
 
 __all__ = ["add_bench_command", "main", "matmul_flops", "peak_gemm_flops"]
 
@@ -74,10 +82,10 @@ class Row(NamedTuple):
     ticks: int  #: on the critical path
 
 
-def _row(name, specs, h, device, cases_path, peak) -> Row:
+def _row(name, specs, h, device, cases_path, peak, step="auto") -> Row:
     _sync(device)
     t = time.perf_counter()
-    res = train_runs(specs, h, cases_path, device)
+    res = train_runs(specs, h, cases_path, device, step=step)
     _sync(device)
     wall = time.perf_counter() - t
     moves = sum(r.moves for r in res)
@@ -102,6 +110,15 @@ def add_bench_command(sub) -> None:
     p.add_argument("--jobs", type=positive_int, default=1, metavar="N",
                    help="(c) only: train its groups (cases with 2 and with 3 sources) in N "
                    "processes at once (default 1: one after another)")
+    p.add_argument("--step", choices=("auto", "fused", "reference"), default="auto",
+                   help="training step (default auto: fused where it builds)")
+    p.add_argument("--compare", action="store_true",
+                   help="train each benchmark with the reference and the fused step "
+                   "alternately and print both rates and their ratio")
+    p.add_argument("--repeat", type=positive_int, default=1, metavar="N",
+                   help="--compare: N alternating pairs (reference, fused) per benchmark")
+    p.add_argument("--profile", action="store_true",
+                   help="print where the time of each step goes (a and b only)")
     p.add_argument("--case", default="release")
     add_cases_flag(p)
     p.set_defaults(func=main)
@@ -128,32 +145,88 @@ def main(args) -> int:
         get_case(c, args.cases)  # unknown cases fail before the table starts
     if args.threads:
         torch.set_num_threads(args.threads)
+    steps = ["reference", "fused"] if args.compare else [checked_step(args.step, h, device)]
+    if args.compare:
+        checked_step("fused", h, device)
     peak = peak_gemm_flops(device)
     print(f"machine: {platform.processor() or platform.machine()}, {torch.get_num_threads()} "
           f"torch threads, device {device}"
           + (f" ({torch.cuda.get_device_name()})" if device.startswith("cuda") else ""))
     print(f"torch {torch.__version__}; peak fp32 GEMM (2048^3) {peak / 1e9:.0f} GFLOP/s; "
-          f"{args.episodes} episodes per run")
+          f"{args.episodes} episodes per run; {' and '.join(steps)} step"
+          + (f", alternating, {args.repeat} pair(s)" if args.compare else ""))
     rows = []
     for w, specs in plans:
         name = {"a": "(a) one run", "b": "(b) 30 runs", "c": "(c) 240 runs"}[w]
-        if w == "c":  # cases with different source counts train as separate batches
-            _print([], header=len(rows) == 0)
-            rows.append(_grouped_row(name, specs, h, device, args.cases, peak, args.jobs))
-            _print(rows[-1:], header=False)
-        else:
-            rows.append(_row(name, specs, h, device, args.cases, peak))
-            _print(rows[-1:], header=len(rows) == 1)
+        done: dict[str, list[Row]] = {s: [] for s in steps}
+        for _ in range(args.repeat if args.compare else 1):
+            for step in steps:
+                label = f"{name} {step}" if args.compare else name
+                if w == "c":  # cases with different source counts train as separate batches
+                    _print([], header=len(rows) == 0)
+                    row = _grouped_row(label, specs, h, device, args.cases, peak, args.jobs,
+                                       step)
+                    rows.append(row)
+                    _print([row], header=False)
+                else:
+                    rows.append(_row(label, specs, h, device, args.cases, peak, step))
+                    _print(rows[-1:], header=len(rows) == 1)
+                done[step].append(rows[-1])
+        if args.compare:
+            ref, fus = (sum(r.moves_s for r in done[s]) / len(done[s]) for s in steps)
+            print(f"{name}: fused / reference = {fus / ref:.2f}x run-moves/s "
+                  f"({fus:.0f} / {ref:.0f}, mean of {args.repeat})", flush=True)
+        if args.profile and w != "c":
+            for step in steps:
+                print_profile(name, specs, h, device, args.cases, step)
     return 0
 
 
-def _group_row(name, specs, h, device, cases_path, peak, threads):
+def print_profile(name, specs, h, device, cases_path, step) -> None:
+    """Where one step's time goes on this benchmark (a second, profiled training)."""
+    step = resolve_step(step, h, device)
+    if step == "fused":
+        tr = FusedTrainer(specs, h, cases_path, device, profile=True)
+    else:
+        tr = Trainer(specs, h, cases_path, device)
+    t = time.perf_counter()
+    prof = None
+    if step == "reference":
+        prof = torch.profiler.profile(activities=[torch.profiler.ProfilerActivity.CPU])
+        prof.__enter__()
+    while not tr.finished:
+        tr.tick()
+    wall = time.perf_counter() - t
+    moves = sum(r.moves for r in tr.results.values())
+    print(f"profile of {name}, {step} step: {wall:.1f} s wall, {moves} run-moves, "
+          f"{torch.get_num_threads()} threads", flush=True)
+    if step == "fused":
+        parts = tr.phase_seconds()
+        threads = min(torch.get_num_threads(), len(specs))
+        compiled = sum(parts.values()) / threads
+        for k, v in parts.items():
+            print(f"  {k:<40}{v / moves * 1e6:>9.1f} us per run-move "
+                  f"{v / threads / wall:>7.1%} of wall")
+        print(f"  {'Python (episode ends, streams, rest)':<40}{'':>9} {'':<12}"
+              f"{max(wall - compiled, 0) / wall:>7.1%} of wall", flush=True)
+        return
+    prof.__exit__(None, None, None)
+    ops = sorted(prof.key_averages(), key=lambda e: -e.self_cpu_time_total)
+    total = sum(e.self_cpu_time_total for e in ops) / 1e6
+    for e in ops[:10]:
+        print(f"  {e.key:<40}{e.self_cpu_time_total / moves:>9.1f} us per run-move "
+              f"{e.count / tr.tick_no:>6.1f} calls/tick", flush=True)
+    print(f"  {'(all operations, profiled)':<40}{total / moves * 1e6:>9.1f} us per run-move "
+          f"{total / wall:>7.1%} of wall", flush=True)
+
+
+def _group_row(name, specs, h, device, cases_path, peak, threads, step):
     """One group's row, in a worker process of ``--jobs``."""
     torch.set_num_threads(threads)
-    return _row(name, specs, h, device, cases_path, peak)
+    return _row(name, specs, h, device, cases_path, peak, step)
 
 
-def _grouped_row(name, specs, h, device, cases_path, peak, jobs=1):
+def _grouped_row(name, specs, h, device, cases_path, peak, jobs=1, step="auto"):
     groups: dict[tuple, list] = {}
     for s in specs:
         c = get_case(s.case, cases_path)
@@ -163,12 +236,12 @@ def _grouped_row(name, specs, h, device, cases_path, peak, jobs=1):
     t = time.perf_counter()
     if jobs == 1:
         for label, g in named:
-            parts.append(_row(label, g, h, device, cases_path, peak))
+            parts.append(_row(label, g, h, device, cases_path, peak, step))
             _print(parts[-1:], header=False)
     else:
         threads = max(1, torch.get_num_threads() // jobs)
         with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn")) as ex:
-            futures = [ex.submit(_group_row, label, g, h, device, cases_path, peak, threads)
+            futures = [ex.submit(_group_row, label, g, h, device, cases_path, peak, threads, step)
                        for label, g in named]
             for f in as_completed(futures):
                 parts.append(f.result())

@@ -26,6 +26,8 @@ from .cli_common import (
     UsageError,
     add_cases_flag,
     add_reward_flags,
+    add_step_flag,
+    checked_step,
     one_line,
     positive_int,
     read_yaml,
@@ -146,10 +148,11 @@ def _train(args, specs, dirs) -> int:
         get_case(s.case, args.cases)  # unknown cases fail before anything is written
     _check_out_dirs(specs, dirs)
     torch.set_num_threads(args.threads)
+    step = checked_step(args.step, hyper, device)
     bar = _progress(args, hyper, len(specs))
     try:  # every checkpoint is read before any run trains
         results = train_runs(specs, hyper, args.cases, device, dirs,
-                             checkpoint_every=args.checkpoint_every, progress=bar)
+                             checkpoint_every=args.checkpoint_every, progress=bar, step=step)
     except CheckpointError as e:
         if bar is not None:
             bar.close()
@@ -305,6 +308,7 @@ def _train_flags(p):
     p.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto")
     p.add_argument("--threads", type=positive_int, default=1,
                    help="torch intra-op threads (default 1: numbers do not depend on it)")
+    add_step_flag(p)
     p.add_argument("--checkpoint-every", type=positive_int, default=CHECKPOINT_EVERY,
                    metavar="K", help=f"checkpoint every K episodes (default {CHECKPOINT_EVERY})")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary")

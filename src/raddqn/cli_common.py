@@ -14,11 +14,12 @@ import torch
 import yaml
 
 from .cases import _one_line
+from .fused import STEPS, resolve_step
 from .reward import MODES, RewardConfig
 
 __all__ = ["EXIT_USAGE", "SEED_LIMIT", "UsageError", "Parser", "positive_int", "probability",
            "seed", "seed_problem", "yaml_problem", "read_yaml", "add_cases_flag",
-           "add_reward_flags", "resolve_device", "one_line"]
+           "add_reward_flags", "resolve_device", "one_line", "add_step_flag", "checked_step"]
 
 EXIT_USAGE = 2
 SEED_LIMIT = 2 ** 64  #: seeds are 0 <= seed < 2**64 (what torch.Generator.manual_seed takes)
@@ -127,3 +128,20 @@ def resolve_device(name: str) -> str:
     if name == "cuda" and not torch.cuda.is_available():
         raise UsageError("--device cuda: no CUDA device is available")
     return name
+
+
+def add_step_flag(p) -> None:
+    p.add_argument("--step", choices=STEPS, default="auto",
+                   help="training step: fused (compiled on first use with the machine's C++ "
+                   "compiler; CPU), reference (plain PyTorch) or auto (default: fused where "
+                   "it builds and applies, else reference, saying why in one line). Both "
+                   "follow the same rules; their last bits differ (docs/trainer.md)")
+
+
+def checked_step(step: str, hyper, device: str) -> str:
+    """The step that will train (``auto`` resolved); a :class:`UsageError` where ``fused`` was
+    asked for and cannot run."""
+    try:
+        return resolve_step(step, hyper, device)
+    except RuntimeError as e:
+        raise UsageError(f"--step fused: {e}") from None

@@ -18,6 +18,7 @@ import torch
 
 from . import results as rio
 from .cases import Case, get_case
+from .fused import FusedTrainer, resolve_step
 from .greedy import greedy_summary
 from .hyper import Hyper, RunResult, RunSpec
 from .study import CHECKPOINT_EVERY
@@ -26,12 +27,12 @@ from .train import Trainer
 __all__ = ["train_runs"]
 
 
-def _identity(spec: RunSpec, case: Case, h: Hyper) -> str:
-    """What a checkpoint must match to be resumed: the run's case, variant, seed and
-    hyperparameters."""
+def _identity(spec: RunSpec, case: Case, h: Hyper, step: str) -> str:
+    """What a checkpoint must match to be resumed: the run's case, variant, seed,
+    hyperparameters and training step (fused or reference: their last bits differ)."""
     return json.dumps({"case": case.to_dict(), "exploration": spec.exploration,
-                       "sync": spec.sync, "seed": spec.seed, "hyper": h.to_dict()},
-                      sort_keys=True)
+                       "sync": spec.sync, "seed": spec.seed, "hyper": h.to_dict(),
+                       "step": step}, sort_keys=True)
 
 
 def train_runs(
@@ -44,6 +45,7 @@ def train_runs(
     progress: Callable[[Trainer], None] | None = None,
     meta: dict | None = None,
     note_every: float = 30.0,
+    step: str = "auto",
 ) -> list[RunResult]:
     """Train ``specs`` as one batch and return one :class:`RunResult` per spec, in order.
 
@@ -53,11 +55,17 @@ def train_runs(
     whose directory holds a matching checkpoint resumes from it. Runs resumed from different
     ticks train in separate batches, which changes no run's numbers. Every ``note_every``
     seconds each unfinished run's episode count goes to its ``progress.json``.
+
+    ``step`` picks the trainer (:func:`raddqn.fused.resolve_step`): the compiled fused step,
+    the plain-PyTorch reference, or ``auto`` (fused where it builds and applies); each run's
+    ``info`` records the one used.
     """
     h = hyper or Hyper()
     specs = list(specs)
     cases = [get_case(s.case, cases_path) for s in specs]
-    ident = [_identity(s, c, h) for s, c in zip(specs, cases, strict=True)]
+    step = resolve_step(step, h, device)
+    trainer_class = FusedTrainer if step == "fused" else Trainer
+    ident = [_identity(s, c, h, step) for s, c in zip(specs, cases, strict=True)]
     states: list[dict | None] = [None] * len(specs)
     if out_dirs is not None:
         for i, d in enumerate(out_dirs):
@@ -71,7 +79,7 @@ def train_runs(
     out: dict[int, RunResult] = {}
     for _tick, members in sorted(groups.items()):
         t0 = time.perf_counter()
-        tr = Trainer([RunSpec(cases[i], specs[i].exploration, specs[i].sync, specs[i].seed)
+        tr = trainer_class([RunSpec(cases[i], specs[i].exploration, specs[i].sync, specs[i].seed)
                       for i in members], h, device=device)
         if states[members[0]] is not None:
             tr.load_lane_states([states[i] for i in members])
@@ -98,7 +106,8 @@ def train_runs(
                     written.add(run)
                     res.spec = specs[members[run]]
                     if out_dirs is not None:
-                        info = {"device": str(tr.device), "threads": torch.get_num_threads(),
+                        info = {"device": str(tr.device), "step": step,
+                                "threads": torch.get_num_threads(),
                                 "batch_runs": len(members),
                                 "wall_time_s": time.perf_counter() - t0, **(meta or {})}
                         greedy = (greedy_summary(res.params, res.case, h, seed=res.spec.seed)

@@ -60,6 +60,8 @@ def run_generator(seed: int, device) -> torch.Generator:
 class Trainer:
     """R runs in lockstep. Lanes may be removed (finished or failed runs) between ticks."""
 
+    step_name = "reference"  #: the plain-PyTorch step (raddqn.fused has the compiled one)
+
     def __init__(self, specs: Sequence[RunSpec], hyper: Hyper | None = None,
                  cases_path=None, device: str = "cpu"):
         if not specs:
@@ -73,7 +75,7 @@ class Trainer:
         # row takes another kernel path on CPU; a run alone then computes beside a ghost copy
         # whose results are dropped. With one thread (the default) no ghost is needed.
         self.lane_run = list(range(len(self.specs)))
-        self.ghosts = torch.get_num_threads() > 1
+        self.ghosts = self._needs_ghosts()
         if len(self.specs) == 1 and self.ghosts:
             self.lane_run = [0, -1]
         lane_cases = [self.cases[max(r, 0)] for r in self.lane_run]
@@ -135,6 +137,9 @@ class Trainer:
         self._one64 = torch.ones((), dtype=torch.float64, device=dev)
         self._type_col = torch.tensor(ACTION_TYPE_COLUMNS, device=dev)
         self._bind()
+
+    def _needs_ghosts(self) -> bool:
+        return torch.get_num_threads() > 1
 
     def _bind(self) -> None:
         """Views of the flat parameter rows (valid until the rows are reallocated) and the

@@ -1,0 +1,602 @@
+// raddqn's fused training step: one lockstep tick of R runs, each run's whole move (act,
+// step the floor, remember, learn, sync) done by one thread while that run's weights are hot
+// in its core's cache. The Python reference is raddqn.train.Trainer.tick; this file restates
+// it move for move (paper Algorithm 1 in `act`, eq. 1 and section II-B-4 in `learn`, Algorithm
+// 2's per-move half in `sync_due`), and raddqn.fused loads it through ctypes. Episode ends,
+// the win history, epsilon and Algorithm 2's gates stay in Python (raddqn.train), once per
+// finished episode.
+//
+// Guarantees (tested in tests/test_fused.py):
+// - a run's numbers depend only on its own state: every run is computed by one thread with
+//   its own scratch, every sum runs in a fixed order whatever the batch or the thread count;
+// - a matrix product's element sums its terms in index order, the same for any number of
+//   rows, so computing a row alone or among others gives the same bits (the lazy target values
+//   below rely on it).
+//
+// Built by raddqn.fused with `-O3 -march=native -fopenmp -fno-math-errno` (no -ffast-math:
+// IEEE arithmetic; -fno-math-errno only lets sqrt vectorise).
+
+#include <algorithm>
+#include <array>
+#include <utility>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <vector>
+
+#include <omp.h>
+
+namespace {
+
+#if defined(__AVX512F__)
+constexpr int VW = 16;  // floats per vector register
+#elif defined(__AVX__)
+constexpr int VW = 8;
+#else
+constexpr int VW = 4;
+#endif
+#ifndef RADDQN_NV
+#define RADDQN_NV 2
+#endif
+#ifndef RADDQN_MR
+#define RADDQN_MR 6
+#endif
+constexpr int NV = RADDQN_NV;  // vectors per tile row: a tile is MR x (NV * VW)
+constexpr int NB = NV * VW;   // columns per tile
+constexpr int MR = RADDQN_MR;  // rows per tile
+#ifndef RADDQN_KC
+#define RADDQN_KC 128
+#endif
+constexpr int KC = RADDQN_KC;  // depth per pass (a B panel of KC x NB stays in L1)
+constexpr int NA = 8;         // actions (raddqn.core.ACTIONS)
+constexpr int ROWS = 64;      // rows per block of a whole-memory target pass
+
+typedef float vf __attribute__((vector_size(VW * 4)));
+
+inline vf vload(const float* p) { vf x; std::memcpy(&x, p, sizeof x); return x; }
+inline void vstore(float* p, vf x) { std::memcpy(p, &x, sizeof x); }
+
+// One tile: C[0:R, 0:NB] (+)= A[0:R, 0:kc] B[0:kc, 0:NB]; A(i, p) = A[i * ars + p * acs];
+// B row-major (ldb), NB columns readable; only `cols` columns of C are written.
+template <int R>
+void tile(int kc, const float* A, long ars, long acs, const float* B, long ldb, float* C,
+          long ldc, bool acc, int cols) {
+  vf c[R][NV];
+  for (int i = 0; i < R; i++)
+    for (int j = 0; j < NV; j++) {
+      if (acc) {
+        if (cols == NB) {
+          c[i][j] = vload(C + i * ldc + j * VW);
+        } else {
+          float t[VW] = {};
+          for (int q = 0; q < VW; q++)
+            if (j * VW + q < cols) t[q] = C[i * ldc + j * VW + q];
+          c[i][j] = vload(t);
+        }
+      } else {
+        c[i][j] = vf{};
+      }
+    }
+  for (int p = 0; p < kc; p++) {
+    vf b[NV];
+    for (int j = 0; j < NV; j++) b[j] = vload(B + p * ldb + j * VW);
+    for (int i = 0; i < R; i++) {
+      const float a = A[i * ars + p * acs];
+      for (int j = 0; j < NV; j++) c[i][j] += a * b[j];
+    }
+  }
+  for (int i = 0; i < R; i++)
+    for (int j = 0; j < NV; j++) {
+      if (cols == NB) {
+        vstore(C + i * ldc + j * VW, c[i][j]);
+      } else {
+        float t[VW];
+        vstore(t, c[i][j]);
+        for (int q = 0; q < VW; q++)
+          if (j * VW + q < cols) C[i * ldc + j * VW + q] = t[q];
+      }
+    }
+}
+
+using TileFn = void (*)(int, const float*, long, long, const float*, long, float*, long, bool,
+                        int);
+template <int... R>
+constexpr auto tiles(std::integer_sequence<int, R...>) {
+  return std::array<TileFn, sizeof...(R)>{tile<R + 1>...};
+}
+constexpr auto TILES = tiles(std::make_integer_sequence<int, MR>{});  // TILES[r - 1]: r rows
+
+// C (m x n, ldc) = A (m x k, strides ars, acs) B (k x n, ldb). Each C element sums its k terms
+// in order p = 0, 1, ..., whatever m and the tiling. `pack` holds k x NB floats.
+void gemm(int m, int n, int k, const float* A, long ars, long acs, const float* B, long ldb,
+          float* C, long ldc, float* pack) {
+  for (int j0 = 0; j0 < n; j0 += NB) {
+    const int cols = std::min(NB, n - j0);
+    const float* Bj = B + j0;
+    long ldbj = ldb;
+    if (cols < NB) {  // the last, narrow column block: a zero-padded copy of its columns
+      for (int p = 0; p < k; p++)
+        for (int q = 0; q < NB; q++) pack[p * NB + q] = q < cols ? B[p * ldb + j0 + q] : 0.f;
+      Bj = pack;
+      ldbj = NB;
+    }
+    for (int p0 = 0; p0 < k; p0 += KC) {
+      const int kc = std::min(KC, k - p0);
+      for (int i0 = 0; i0 < m; i0 += MR) {
+        const int r = std::min(MR, m - i0);
+        TILES[r - 1](kc, A + i0 * ars + p0 * acs, ars, acs, Bj + p0 * ldbj, ldbj,
+                     C + i0 * ldc + j0, ldc, p0 > 0, cols);
+      }
+    }
+  }
+}
+
+}  // namespace
+
+extern "C" {
+
+// Everything one tick reads and writes; raddqn.fused fills it (same field order, ctypes).
+// Per-run arrays have a leading run axis of R lanes, contiguous.
+struct Batch {
+  // sizes
+  int64_t R, D, H1, H2, C, M, B, T, NLOG, threads;
+  int64_t psize[6];  // floats per run of each parameter tensor (raddqn.qnet.MLP.shapes)
+  int64_t key64, noise, peek_release, max_moves;
+  // log columns (raddqn.hyper.LOG_COLUMN)
+  int64_t c_return, c_disc_return, c_type[3], c_loss_sum, c_loss_count, c_sync_regular,
+      c_sync_fast, c_sync_slow;
+  // hyperparameters
+  double gamma, slope, lr, beta1, beta2, adam_eps, sync_every, slowness;
+  // this tick
+  int64_t k, count, ptr, learn;
+  double step;  // Adam's step count after this update
+  // the floors (raddqn.core.GridBatch)
+  const int64_t* nbr;        // (C, 8) target cell of each move, clamped
+  const bool* open_moves;    // (R, C, 8)
+  const float* reward_table; // (R, C)
+  const int64_t* exit;       // (R,)
+  const float* base_obs;     // (R, D)
+  int64_t* pos;              // (R,)
+  bool* visited;             // (R, C)
+  int64_t* moves;            // (R,)
+  bool* mask;                // (R, 8)
+  // networks: online, target, Adam's moments
+  float* P[6];
+  float* PT[6];
+  float* m1[6];
+  float* m2[6];
+  // replay memory
+  float* S;    // (R, M, D)
+  float* S2;   // (R, M, D)
+  float* ARQ;  // (R, M, 4): action, reward, discount, q_next_max (NaN: not computed yet)
+  // per-run state
+  float* obs;          // (R, D)
+  float* prev_r;       // (R,)
+  bool* first;         // (R,)
+  const double* eps;   // (R,)
+  const bool* allowed; // (R,) Algorithm 1's gate
+  const double* t_u;   // (T, R)
+  const double* t_v;   // (T, R)
+  const float* t_noise;  // (T, R, D) or null
+  const void* t_keys;    // (T, R, M) int32 or int64
+  int32_t* code_buf;     // (T, R)
+  int64_t* unsynced;     // (R,)
+  const bool* improv;    // (R,) or null (no improvised run)
+  const double* sync_F;  // (R,) Algorithm 2's gates (raddqn.sync.improvised_gates)
+  const bool* fast_ok;
+  const bool* slow_ok;
+  double* acc;   // (R, NLOG)
+  double* disc;  // (R,)
+  bool* ended;   // (R,) out
+  bool* won;     // (R,) out
+  double* prof;  // (R, N_PHASES) seconds per phase, accumulated; null: not timed
+};
+
+int64_t raddqn_batch_size() { return sizeof(Batch); }
+int64_t raddqn_vector_width() { return VW; }
+
+}  // extern "C"
+
+namespace {
+
+enum Slot { S_ACTION = 0, S_REWARD = 1, S_DISCOUNT = 2, S_QNEXT = 3, S_FIELDS = 4 };
+
+// The phases of a move, timed when Batch.prof is set (raddqn.fused.PHASES, same order).
+enum Phase { T_FORWARD, T_ACT, T_TARGET, T_LEARN, T_SYNC, N_PHASES };
+
+struct Clock {
+  double* out;
+  std::chrono::steady_clock::time_point t;
+  explicit Clock(double* o) : out(o) { if (out) t = std::chrono::steady_clock::now(); }
+  void lap(Phase p) {
+    if (!out) return;
+    const auto now = std::chrono::steady_clock::now();
+    out[p] += std::chrono::duration<double>(now - t).count();
+    t = now;
+  }
+};
+
+struct Net {
+  const float *W1, *b1, *W2, *b2, *W3, *b3;
+};
+
+// A forward pass's input, pre-activations and outputs, for up to `rows` rows.
+struct Pass {
+  std::vector<float> x, z1, h1, z2, h2, q;
+};
+
+// Per-thread buffers, sized for the batch's shapes: the online pass (acting input and
+// minibatch, kept for the backward pass) and the target pass are separate.
+struct Scratch {
+  Pass on, tg;
+  std::vector<float> dq, dz2, dz1, w2t, w3t, pack, g[6];
+  std::vector<int> idx, rows;
+  void fit(const Batch& b) {
+    const long rmax = std::max<long>(b.B + 1, ROWS);
+    auto grow = [](std::vector<float>& v, size_t n) { if (v.size() < n) v.assign(n, 0.f); };
+    for (Pass* f : {&on, &tg}) {
+      grow(f->x, rmax * b.D);
+      grow(f->z1, rmax * b.H1); grow(f->h1, rmax * b.H1);
+      grow(f->z2, rmax * b.H2); grow(f->h2, rmax * b.H2);
+      grow(f->q, rmax * NA);
+    }
+    grow(dq, rmax * NA);
+    grow(dz2, rmax * b.H2); grow(dz1, rmax * b.H1);
+    grow(w2t, b.H1 * b.H2); grow(w3t, b.H2 * NA);
+    grow(pack, std::max<long>({b.D, b.H1, b.H2, rmax}) * NB);
+    for (int t = 0; t < 6; t++) {
+      if ((int64_t)g[t].size() != b.psize[t]) g[t].assign(b.psize[t], 0.f);  // padding stays 0
+    }
+    if ((long)idx.size() < b.B) idx.resize(b.B);
+    if ((long)rows.size() < b.M) rows.resize(b.M);
+  }
+};
+
+Net net_of(float* const* P, int64_t lane, const Batch& b) {
+  return {P[0] + lane * b.psize[0], P[1] + lane * b.psize[1], P[2] + lane * b.psize[2],
+          P[3] + lane * b.psize[3], P[4] + lane * b.psize[4], P[5] + lane * b.psize[5]};
+}
+
+inline float leaky(float z, float slope) { return z > 0.f ? z : z * slope; }
+
+// Q values of the m rows of f.x (row i at f.x + i * D) into f.q, pre-activations kept.
+void forward(const Net& n, const Batch& b, int m, Pass& f, float* pack) {
+  const float slope = (float)b.slope;
+  const int H1 = b.H1, H2 = b.H2;
+  gemm(m, H1, b.D, f.x.data(), b.D, 1, n.W1, H1, f.z1.data(), H1, pack);
+  for (int i = 0; i < m; i++)
+    for (int j = 0; j < H1; j++) {
+      float& z = f.z1[i * H1 + j];
+      z += n.b1[j];
+      f.h1[i * H1 + j] = leaky(z, slope);
+    }
+  gemm(m, H2, H1, f.h1.data(), H1, 1, n.W2, H2, f.z2.data(), H2, pack);
+  for (int i = 0; i < m; i++)
+    for (int j = 0; j < H2; j++) {
+      float& z = f.z2[i * H2 + j];
+      z += n.b2[j];
+      f.h2[i * H2 + j] = leaky(z, slope);
+    }
+  gemm(m, NA, H2, f.h2.data(), H2, 1, n.W3, NA, f.q.data(), NA, pack);
+  for (int i = 0; i < m; i++)
+    for (int a = 0; a < NA; a++) f.q[i * NA + a] += n.b3[a];
+}
+
+// max_a' Q(row, a') as torch's amax: NaN if any value is NaN.
+inline float qmax(const float* q) {
+  float v = q[0];
+  for (int a = 1; a < NA; a++) {
+    if (std::isnan(q[a]) || q[a] > v) v = q[a];
+    if (std::isnan(v)) return v;
+  }
+  return v;
+}
+
+// The target network's max_a' Q(s'_i, a') of the memory slots `slots` (S2 rows) into ARQ.
+void target_values(const Batch& b, int64_t lane, const int* slots, int n, Scratch& s) {
+  const Net t = net_of(b.PT, lane, b);
+  const float* S2 = b.S2 + lane * b.M * b.D;
+  float* ARQ = b.ARQ + lane * b.M * S_FIELDS;
+  for (int r0 = 0; r0 < n; r0 += ROWS) {
+    const int m = std::min(ROWS, n - r0);
+    for (int i = 0; i < m; i++)
+      std::memcpy(s.tg.x.data() + i * b.D, S2 + (long)slots[r0 + i] * b.D, b.D * sizeof(float));
+    forward(t, b, m, s.tg, s.pack.data());
+    for (int i = 0; i < m; i++) ARQ[slots[r0 + i] * S_FIELDS + S_QNEXT] = qmax(&s.tg.q[i * NA]);
+  }
+}
+
+// raddqn.replay.sample_minibatch: the B slots below `count` with the largest keys, largest
+// first (the keys of a run's draw are distinct).
+template <typename K>
+void sample(const K* keys, int count, int B, int* out) {
+  // a min-heap of (key, slot) of the B largest so far
+  std::vector<std::pair<K, int>> heap;
+  heap.reserve(B);
+  auto cmp = [](const std::pair<K, int>& a, const std::pair<K, int>& b) { return a.first > b.first; };
+  for (int i = 0; i < count; i++) {
+    if ((int)heap.size() < B) {
+      heap.emplace_back(keys[i], i);
+      std::push_heap(heap.begin(), heap.end(), cmp);
+    } else if (keys[i] > heap.front().first) {
+      std::pop_heap(heap.begin(), heap.end(), cmp);
+      heap.back() = {keys[i], i};
+      std::push_heap(heap.begin(), heap.end(), cmp);
+    }
+  }
+  std::sort(heap.begin(), heap.end(), [](auto& a, auto& b) { return a.first > b.first; });
+  for (int j = 0; j < B; j++) out[j] = heap[j].second;
+}
+
+// PyTorch's Adam update (torch._fused_adam_, no weight decay) at one step count.
+struct Adam {
+  float step_size, inv_bc2_sqrt, w1, beta2, w2, eps;
+  explicit Adam(const Batch& b) {
+    const double bc1 = 1 - std::pow(b.beta1, b.step), bc2 = 1 - std::pow(b.beta2, b.step);
+    step_size = (float)(b.lr / bc1);
+    inv_bc2_sqrt = (float)(1 / std::sqrt(bc2));
+    w1 = (float)(1 - b.beta1);
+    beta2 = (float)b.beta2;
+    w2 = (float)(1 - b.beta2);
+    eps = (float)b.adam_eps;
+  }
+  // n parameters p with gradients g and moments m, v
+  void operator()(float* __restrict p, const float* __restrict g, float* __restrict m,
+                  float* __restrict v, long n) const {
+    for (long i = 0; i < n; i++) {
+      const float gi = g[i];
+      const float mi = m[i] + w1 * (gi - m[i]);
+      const float vi = beta2 * v[i] + w2 * gi * gi;
+      m[i] = mi;
+      v[i] = vi;
+      // PyTorch divides by sqrt(bc2); a multiplication here (the divider is Adam's bottleneck)
+      p[i] -= step_size * mi / (std::sqrt(vi) * inv_bc2_sqrt + eps);
+    }
+  }
+};
+
+void transpose(const float* a, int rows, int cols, float* out) {
+  for (int i = 0; i < rows; i++)
+    for (int j = 0; j < cols; j++) out[j * rows + i] = a[i * cols + j];
+}
+
+void col_sum(const float* a, int rows, int cols, float* out) {
+  for (int j = 0; j < cols; j++) out[j] = 0.f;
+  for (int i = 0; i < rows; i++)
+    for (int j = 0; j < cols; j++) out[j] += a[i * cols + j];
+}
+
+// One run's move (raddqn.train.Trainer.tick, steps 1 to 5).
+void run_move(const Batch& b, int64_t lane, Scratch& s) {
+  const int D = b.D, H1 = b.H1, H2 = b.H2, M = b.M, B = b.B;
+  const int64_t R = b.R, k = b.k, p = b.ptr;
+  const int count = (int)b.count;  // after this move is stored
+  const float slope = (float)b.slope;
+  const Net net = net_of(b.P, lane, b);
+  float* S = b.S + lane * M * D;
+  float* S2 = b.S2 + lane * M * D;
+  float* ARQ = b.ARQ + lane * M * S_FIELDS;
+  float* obs = b.obs + lane * D;
+  double* acc = b.acc + lane * b.NLOG;
+  Clock clock(b.prof ? b.prof + lane * N_PHASES : nullptr);
+
+  // the minibatch of this move (it may hold this move's own slot p)
+  int* idx = s.idx.data();
+  if (b.learn) {
+    const long off = (k * R + lane) * M;
+    if (b.key64) sample(static_cast<const int64_t*>(b.t_keys) + off, count, B, idx);
+    else sample(static_cast<const int32_t*>(b.t_keys) + off, count, B, idx);
+  }
+  std::memcpy(S + p * D, obs, D * sizeof(float));
+  // one forward pass: row 0 the acting input, rows 1..B the minibatch (same weights)
+  const int m = b.learn ? B + 1 : 1;
+  Pass& f = s.on;
+  std::memcpy(f.x.data(), obs, D * sizeof(float));
+  for (int j = 0; j < m - 1; j++)
+    std::memcpy(f.x.data() + (j + 1) * D, S + (long)idx[j] * D, D * sizeof(float));
+  forward(net, b, m, f, s.pack.data());
+  clock.lap(T_FORWARD);
+
+  // 1. act (Algorithm 1; raddqn.exploration.choose_action)
+  const int64_t pos = b.pos[lane];
+  const bool* mk = b.mask + lane * NA;
+  const float* q = f.q.data();
+  int greedy = -1, n_valid = 0;
+  for (int a = 0; a < NA; a++) {
+    if (!mk[a]) continue;
+    n_valid++;
+    if (greedy < 0 || q[a] > q[greedy] || (std::isnan(q[a]) && !std::isnan(q[greedy])))
+      greedy = a;
+  }
+  const double u = b.t_u[k * R + lane], v = b.t_v[k * R + lane];
+  int64_t pick = std::min<int64_t>((int64_t)(v * n_valid), n_valid - 1);
+  int rand_a = 0;
+  for (int a = 0, seen = 0; a < NA; a++) {
+    seen += mk[a];
+    if (seen <= pick) rand_a = a + 1;
+  }
+  const float* rew = b.reward_table + lane * b.C;
+  const bool explore = u < b.eps[lane];
+  const float pr = b.prev_r[lane];
+  const bool worse = b.peek_release ? rew[b.nbr[pos * NA + rand_a]] < pr
+                                    : rew[b.nbr[pos * NA + greedy]] > pr;
+  const bool convert = explore && !b.first[lane] && worse && b.allowed[lane];
+  const int action = explore && !convert ? rand_a : greedy;
+  const int atype = (int)convert * 2 + (int)!explore;
+
+  // 2. move (raddqn.core.GridBatch.step), observe, remember
+  const int64_t cell = b.nbr[pos * NA + action];
+  bool* vis = b.visited + lane * b.C;
+  b.pos[lane] = cell;
+  vis[cell] = true;
+  const int64_t moves = ++b.moves[lane];
+  const bool* open = b.open_moves + (lane * b.C + cell) * NA;
+  bool* mask_out = b.mask + lane * NA;
+  bool any = false;
+  for (int a = 0; a < NA; a++) {
+    mask_out[a] = open[a] && !vis[b.nbr[cell * NA + a]];
+    any |= mask_out[a];
+  }
+  const float r = rew[cell];
+  const bool won = cell == b.exit[lane];
+  const bool fail = !won && (moves > b.max_moves || !any);
+  float* s2 = S2 + p * D;
+  const float* base = b.base_obs + lane * D;
+  if (b.noise) {
+    const float* nz = b.t_noise + (k * R + lane) * D;
+    for (int i = 0; i < D; i++) s2[i] = base[i] + nz[i];
+  } else {
+    std::memcpy(s2, base, D * sizeof(float));
+  }
+  s2[cell] += 1.f;
+  float* slot = ARQ + p * S_FIELDS;
+  slot[S_ACTION] = (float)action;
+  slot[S_REWARD] = r;
+  slot[S_DISCOUNT] = won ? 0.f : (float)b.gamma;
+  slot[S_QNEXT] = NAN;  // computed when first needed (the target network is the same until then)
+  b.code_buf[k * R + lane] = (int32_t)(cell * 4 + atype);
+  b.unsynced[lane] += 1;
+  clock.lap(T_ACT);
+
+  // 3. learn: the MSE gradient of eq. 1 on the minibatch (raddqn.qnet.mse_grad), then Adam
+  float loss = 0.f;
+  if (b.learn) {
+    bool stale = false;
+    for (int j = 0; j < B; j++) stale |= std::isnan(ARQ[idx[j] * S_FIELDS + S_QNEXT]);
+    if (stale) {  // every slot still waiting for its target value, in one pass
+      int n = 0;
+      for (int i = 0; i < count; i++)
+        if (std::isnan(ARQ[i * S_FIELDS + S_QNEXT])) s.rows[n++] = i;
+      target_values(b, lane, s.rows.data(), n, s);
+    }
+    clock.lap(T_TARGET);
+    float* dq = s.dq.data();
+    std::fill(dq, dq + B * NA, 0.f);
+    const float scale = (float)(2.0 / B);
+    float sum = 0.f;
+    for (int j = 0; j < B; j++) {
+      const float* sl = ARQ + idx[j] * S_FIELDS;
+      const float y = sl[S_REWARD] + sl[S_DISCOUNT] * sl[S_QNEXT];  // eq. 1
+      const int a = (int)sl[S_ACTION];
+      const float diff = f.q[(j + 1) * NA + a] - y;
+      sum += diff * diff;
+      dq[j * NA + a] = scale * diff;
+    }
+    loss = sum / B;
+    const float* h1 = f.h1.data() + H1;  // minibatch rows (row 0 was the acting input)
+    const float* h2 = f.h2.data() + H2;
+    const float* z1 = f.z1.data() + H1;
+    const float* z2 = f.z2.data() + H2;
+    const float* x = f.x.data() + D;
+    float* pack = s.pack.data();
+    // Adam on each bias as soon as its gradient is known, on the weights at the end
+    const Adam adam(b);
+    float* P[6];
+    float* m1[6];
+    float* m2[6];
+    for (int t = 0; t < 6; t++) {
+      P[t] = b.P[t] + lane * b.psize[t];
+      m1[t] = b.m1[t] + lane * b.psize[t];
+      m2[t] = b.m2[t] + lane * b.psize[t];
+    }
+    auto update = [&](int t) { adam(P[t], s.g[t].data(), m1[t], m2[t], b.psize[t]); };
+    transpose(net.W3, H2, NA, s.w3t.data());
+    transpose(net.W2, H1, H2, s.w2t.data());
+    gemm(H2, NA, B, h2, 1, H2, dq, NA, s.g[4].data(), NA, pack);
+    col_sum(dq, B, NA, s.g[5].data());
+    update(5);
+    gemm(B, H2, NA, dq, NA, 1, s.w3t.data(), H2, s.dz2.data(), H2, pack);
+    for (int i = 0; i < B * H2; i++) if (!(z2[i] > 0.f)) s.dz2[i] *= slope;
+    gemm(H1, H2, B, h1, 1, H1, s.dz2.data(), H2, s.g[2].data(), H2, pack);
+    col_sum(s.dz2.data(), B, H2, s.g[3].data());
+    update(3);
+    gemm(B, H1, H2, s.dz2.data(), H2, 1, s.w2t.data(), H1, s.dz1.data(), H1, pack);
+    for (int i = 0; i < B * H1; i++) if (!(z1[i] > 0.f)) s.dz1[i] *= slope;
+    gemm(D, H1, B, x, 1, D, s.dz1.data(), H1, s.g[0].data(), H1, pack);
+    col_sum(s.dz1.data(), B, H1, s.g[1].data());
+    update(1);
+    for (int t = 0; t < 6; t += 2) update(t);  // the weights, once all their uses are done
+    clock.lap(T_LEARN);
+
+    // 4. sync (Algorithm 2's per-move half, raddqn.sync.sync_now), after every learning step
+    const int64_t un = b.unsynced[lane];
+    bool regular = false, fast = false, slow = false;
+    if (b.improv && b.improv[lane]) {
+      const double F = b.sync_F[lane];
+      fast = b.fast_ok[lane] && (double)un > F;
+      slow = b.slow_ok[lane] && !fast && (double)un > b.slowness * F;
+    } else {
+      regular = un % (int64_t)b.sync_every == 0;
+    }
+    if (regular || fast || slow) {
+      for (int t = 0; t < 6; t++)
+        std::memcpy(b.PT[t] + lane * b.psize[t], b.P[t] + lane * b.psize[t],
+                    b.psize[t] * sizeof(float));
+      for (int i = 0; i < count; i++) s.rows[i] = i;
+      target_values(b, lane, s.rows.data(), count, s);
+      b.unsynced[lane] = 0;
+      acc[b.c_sync_regular] += regular;
+      acc[b.c_sync_fast] += fast;
+      acc[b.c_sync_slow] += slow;
+    }
+    clock.lap(T_SYNC);
+  }
+
+  // 5. bookkeeping (raddqn.train.Trainer.tick; episode ends are Python's)
+  const double rr = r;
+  acc[b.c_return] += rr;
+  acc[b.c_disc_return] += b.disc[lane] * rr;
+  acc[b.c_type[atype]] += 1.0;
+  if (b.learn) {
+    acc[b.c_loss_sum] += (double)loss;
+    acc[b.c_loss_count] += 1.0;
+  }
+  b.disc[lane] *= b.gamma;
+  b.prev_r[lane] = r;
+  const bool end = won || fail;
+  b.first[lane] = end;
+  b.ended[lane] = end;
+  b.won[lane] = won;
+  std::memcpy(obs, s2, D * sizeof(float));
+}
+
+}  // namespace
+
+extern "C" {
+
+// One tick of every lane; returns how many episodes ended.
+int64_t raddqn_tick(const Batch* bp) {
+  const Batch& b = *bp;
+#pragma omp parallel num_threads((int)b.threads)
+  {
+    static thread_local Scratch s;
+    s.fit(b);
+#pragma omp for schedule(dynamic, 1)
+    for (int64_t lane = 0; lane < b.R; lane++) run_move(b, lane, s);
+  }
+  int64_t n = 0;
+  for (int64_t lane = 0; lane < b.R; lane++) n += b.ended[lane];
+  return n;
+}
+
+// Fill every target value still pending (before a checkpoint: the state then holds no NaN
+// marker, and resuming computes nothing twice).
+void raddqn_resolve(const Batch* bp) {
+  const Batch& b = *bp;
+#pragma omp parallel num_threads((int)b.threads)
+  {
+    static thread_local Scratch s;
+    s.fit(b);
+#pragma omp for schedule(dynamic, 1)
+    for (int64_t lane = 0; lane < b.R; lane++) {
+      const float* ARQ = b.ARQ + lane * b.M * S_FIELDS;
+      int n = 0;
+      for (int i = 0; i < b.count; i++)
+        if (std::isnan(ARQ[i * S_FIELDS + S_QNEXT])) s.rows[n++] = i;
+      target_values(b, lane, s.rows.data(), n, s);
+    }
+  }
+}
+
+}  // extern "C"

@@ -1,0 +1,345 @@
+"""The fused training step: :class:`FusedTrainer`, the :class:`raddqn.train.Trainer` whose tick
+is one call into compiled code (``csrc/fused_step.cpp``).
+
+The reference tick is some 260 small tensor operations over all runs; the fused one does each
+run's whole move (act, step, remember, learn, sync) on one thread while that run's weights are
+hot in its core's cache, with no per-operation dispatch. The rest stays in Python and shared
+with the reference: the random streams (drawn in the same chunks from the same generators),
+episode ends, the win history, epsilon and Algorithm 2's gates, checkpoints and results.
+
+Same rules, other rounding: the products sum in another order than PyTorch's kernels, so a
+fused run and a reference run of one seed agree move for move only until a near tie of Q
+values falls the other way; their learning outcomes agree (``tests/test_fused.py``). Within
+the fused step every guarantee of the reference holds: a run's numbers do not depend on its
+batch or the thread count, a seed gives the same bits, a checkpoint resumes exactly.
+
+One difference of schedule, not of numbers: a stored transition's target value
+max_a' Q_target(s', a') is computed when a minibatch first draws it (or at the next target
+update, which recomputes them all) rather than when it is stored, in one pass for all that
+wait; the target network is the same until then, and a row's value does not depend on the
+other rows of its pass, so the bits are those of computing it at once.
+
+The library is compiled on first use with the machine's C++ compiler (``c++``, or ``$CXX``)
+and ``-march=native``, and cached under ``$RADDQN_BUILD_DIR`` (default
+``~/.cache/raddqn``) by a hash of the source, the compiler and the CPU. Where it cannot be
+built (no compiler), :func:`fused_step_problem` says why in one line and ``step="auto"`` uses
+the reference.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+from importlib import resources
+from pathlib import Path
+
+import torch
+
+from .hyper import LOG_COLUMN, Hyper
+from .replay import key_dtype
+from .train import Trainer
+
+__all__ = ["FusedTrainer", "STEPS", "fused_step_problem", "resolve_step", "make_trainer",
+           "load_library", "FLAGS"]
+
+STEPS = ("auto", "fused", "reference")  #: the trainer's step: fused where it can, or one
+FLAGS = ("-O3", "-march=native", "-mprefer-vector-width=512", "-fopenmp", "-fno-math-errno", "-shared", "-fPIC", "-std=c++17")
+SOURCE = "fused_step.cpp"
+#: the phases of a fused move, as timed with ``FusedTrainer(profile=True)``
+PHASES = ("online forward (act + minibatch)", "act, move, remember", "target values (lazy)",
+          "backward + Adam", "target update (copy + whole memory)")
+_lib: ctypes.CDLL | None = None
+_problem: str | None = None
+_said: set[str] = set()
+
+_P = ctypes.c_void_p
+_I = ctypes.c_int64
+_F = ctypes.c_double
+
+
+class _Batch(ctypes.Structure):
+    """The C ``Batch`` of csrc/fused_step.cpp, field for field."""
+
+    _fields_ = [
+        *[(n, _I) for n in ("R", "D", "H1", "H2", "C", "M", "B", "T", "NLOG", "threads")],
+        ("psize", _I * 6),
+        *[(n, _I) for n in ("key64", "noise", "peek_release", "max_moves", "c_return",
+                            "c_disc_return")],
+        ("c_type", _I * 3),
+        *[(n, _I) for n in ("c_loss_sum", "c_loss_count", "c_sync_regular", "c_sync_fast",
+                            "c_sync_slow")],
+        *[(n, _F) for n in ("gamma", "slope", "lr", "beta1", "beta2", "adam_eps", "sync_every",
+                            "slowness")],
+        *[(n, _I) for n in ("k", "count", "ptr", "learn")],
+        ("step", _F),
+        *[(n, _P) for n in ("nbr", "open_moves", "reward_table", "exit", "base_obs", "pos",
+                            "visited", "moves", "mask")],
+        *[(n, _P * 6) for n in ("P", "PT", "m1", "m2")],
+        *[(n, _P) for n in ("S", "S2", "ARQ", "obs", "prev_r", "first", "eps", "allowed", "t_u",
+                            "t_v", "t_noise", "t_keys", "code_buf", "unsynced", "improv",
+                            "sync_F", "fast_ok", "slow_ok", "acc", "disc", "ended", "won",
+                            "prof")],
+    ]
+
+
+def _compiler() -> str | None:
+    cxx = os.environ.get("CXX") or "c++"
+    return shutil.which(cxx) or (None if os.environ.get("CXX") else shutil.which("g++"))
+
+
+def _cpu_fingerprint() -> str:
+    """The CPU's model and feature flags (what -march=native compiles for)."""
+    info = ""
+    try:
+        text = Path("/proc/cpuinfo").read_text()
+        keep = [ln for ln in text.splitlines() if ln.split(":")[0].strip() in
+                ("vendor_id", "model name", "flags", "Features", "CPU part")]
+        info = "\n".join(dict.fromkeys(keep))
+    except OSError:
+        pass
+    return f"{platform.machine()} {platform.processor()} {info}"
+
+
+def build_dir() -> Path:
+    d = os.environ.get("RADDQN_BUILD_DIR")
+    if d:
+        return Path(d)
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "raddqn"
+
+
+def _build() -> Path:
+    """Compile the library (or find it cached); raises RuntimeError with a one-line reason."""
+    cxx = _compiler()
+    if cxx is None:
+        raise RuntimeError("no C++ compiler (c++, g++ or $CXX) on PATH")
+    src = resources.files("raddqn").joinpath("csrc", SOURCE).read_bytes()
+    try:
+        version = subprocess.run([cxx, "--version"], capture_output=True, text=True,
+                                 timeout=60).stdout
+    except (OSError, subprocess.SubprocessError) as e:
+        raise RuntimeError(f"{cxx} --version failed: {e}") from None
+    key = hashlib.sha256(b"\0".join([src, version.encode(), " ".join(FLAGS).encode(),
+                                     _cpu_fingerprint().encode()])).hexdigest()[:16]
+    out = build_dir() / f"fused_step-{key}.so"
+    if out.exists():
+        return out
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=out.parent) as tmp:
+        cpp = Path(tmp) / SOURCE
+        cpp.write_bytes(src)
+        so = Path(tmp) / out.name
+        try:
+            r = subprocess.run([cxx, *FLAGS, str(cpp), "-o", str(so)], capture_output=True,
+                               text=True, timeout=600)
+        except (OSError, subprocess.SubprocessError) as e:
+            raise RuntimeError(f"{cxx} failed: {e}") from None
+        if r.returncode != 0:
+            last = (r.stderr.strip().splitlines() or ["(no message)"])[-1]
+            raise RuntimeError(f"{cxx} exited with {r.returncode}: {last}")
+        os.replace(so, out)  # atomic: a concurrent build finds a whole library or none
+    return out
+
+
+def load_library() -> ctypes.CDLL:
+    """The compiled step (built and loaded once per process); RuntimeError if it cannot be."""
+    global _lib, _problem
+    if _lib is not None:
+        return _lib
+    if _problem is not None:
+        raise RuntimeError(_problem)
+    try:
+        lib = ctypes.CDLL(str(_build()))
+        lib.raddqn_tick.restype = ctypes.c_int64
+        lib.raddqn_tick.argtypes = [ctypes.POINTER(_Batch)]
+        lib.raddqn_resolve.restype = None
+        lib.raddqn_resolve.argtypes = [ctypes.POINTER(_Batch)]
+        lib.raddqn_batch_size.restype = ctypes.c_int64
+        if lib.raddqn_batch_size() != ctypes.sizeof(_Batch):
+            raise RuntimeError("the compiled Batch and raddqn.fused._Batch differ")
+    except (OSError, RuntimeError) as e:
+        _problem = str(e)
+        raise RuntimeError(_problem) from None
+    _lib = lib
+    return lib
+
+
+def fused_step_problem(hyper: Hyper | None = None, device="cpu") -> str | None:
+    """Why the fused step cannot train these runs here (one line), or None."""
+    if torch.device(device).type != "cpu":
+        return f"the fused step runs on the CPU, not on {device}"
+    if hyper is not None and hyper.compound_sf:
+        return "compound_sf changes S_f every move, which the fused step does not do"
+    if torch.get_default_dtype() != torch.float32:
+        return "the fused step computes in float32"
+    try:
+        load_library()
+    except RuntimeError as e:
+        return f"cannot build the fused step: {e}"
+    return None
+
+
+def resolve_step(step: str, hyper: Hyper | None = None, device="cpu") -> str:
+    """The step that trains: ``fused`` (a RuntimeError where it cannot run), ``reference``
+    (the plain-PyTorch :class:`raddqn.train.Trainer`), or for ``auto`` the fused step where it
+    can run and else the reference, saying why in one line on stderr (once per reason; not
+    for a GPU, where the reference is the fast path)."""
+    if step not in STEPS:
+        raise ValueError(f"step must be one of {', '.join(STEPS)}, got {step!r}")
+    if step == "reference":
+        return step
+    problem = fused_step_problem(hyper, device)
+    if problem is None:
+        return "fused"
+    if step == "fused":
+        raise RuntimeError(problem)
+    if problem not in _said and torch.device(device).type == "cpu":
+        _said.add(problem)
+        print(f"raddqn: {problem}; training with the reference step", file=sys.stderr)
+    return "reference"
+
+
+def make_trainer(specs, hyper: Hyper | None = None, cases_path=None, device="cpu",
+                 step: str = "auto") -> Trainer:
+    """A :class:`FusedTrainer` or a reference :class:`raddqn.train.Trainer`, as
+    :func:`resolve_step` decides."""
+    cls = FusedTrainer if resolve_step(step, hyper, device) == "fused" else Trainer
+    return cls(specs, hyper, cases_path, device)
+
+
+class FusedTrainer(Trainer):
+    """:class:`raddqn.train.Trainer` with its tick in compiled code (CPU, float32)."""
+
+    step_name = "fused"
+
+    def __init__(self, specs, hyper=None, cases_path=None, device="cpu", profile=False):
+        problem = fused_step_problem(hyper, device)
+        if problem is not None:
+            raise RuntimeError(problem)
+        self._lib = load_library()
+        self._b = _Batch()
+        #: with ``profile``, seconds per phase of the compiled move (:data:`PHASES`), summed
+        #: over runs (the compiled step's own clock; the rest of a tick is Python's)
+        self.profile = torch.zeros(len(PHASES), dtype=torch.float64) if profile else None
+        self._prof = None
+        super().__init__(specs, hyper, cases_path, device)
+
+    def _needs_ghosts(self) -> bool:
+        return False  # one thread computes a run, whatever the thread count
+
+    def _bind(self) -> None:
+        super()._bind()
+        self._ended = torch.zeros(self.R, dtype=torch.bool)
+        self._won = torch.zeros(self.R, dtype=torch.bool)
+        self._point()
+
+    def _point(self) -> None:
+        """Point the C batch at the current tensors (they move when Python replaces them)."""
+        b, h, env = self._b, self.h, self.env
+        ptr = lambda t: None if t is None else t.data_ptr()  # noqa: E731
+        b.R, b.D, b.C, b.M, b.B, b.T = self.R, self.D, env.C, h.replay_size, h.batch_size, h.chunk
+        b.H1, b.H2 = h.hidden
+        b.NLOG = self.acc.shape[1]
+        b.threads = torch.get_num_threads()
+        for i, t in enumerate(self.P):
+            b.psize[i] = t[0].numel()
+        b.key64 = key_dtype(h.replay_size) == torch.int64
+        b.noise, b.peek_release, b.max_moves = h.noise, h.peek_test == "release", h.max_moves
+        C = LOG_COLUMN
+        b.c_return, b.c_disc_return = C["return"], C["discounted_return"]
+        for i, c in enumerate(("n_random", "n_model", "n_converted")):
+            b.c_type[i] = C[c]
+        b.c_loss_sum, b.c_loss_count = C["loss_sum"], C["loss_count"]
+        b.c_sync_regular, b.c_sync_fast, b.c_sync_slow = (C["sync_regular"], C["sync_fast"],
+                                                          C["sync_slow"])
+        b.gamma, b.slope, b.lr = h.gamma, h.leaky_slope, h.lr
+        b.beta1, b.beta2 = h.adam_betas
+        b.adam_eps, b.sync_every, b.slowness = h.adam_eps, h.sync_every, h.slowness
+        b.nbr, b.open_moves, b.reward_table = ptr(env.nbr_safe), ptr(env.open_moves), ptr(
+            env.reward_table)
+        b.exit, b.base_obs, b.pos = ptr(env.exit), ptr(env.base_obs), ptr(env.pos)
+        b.visited, b.moves, b.mask = ptr(env.visited), ptr(env.moves), ptr(env.mask)
+        for i in range(6):
+            b.P[i], b.PT[i] = ptr(self.P[i]), ptr(self.P_target[i])
+            b.m1[i], b.m2[i] = ptr(self.m[i]), ptr(self.v[i])
+        b.S, b.S2, b.ARQ, b.obs = ptr(self.S), ptr(self.S2), ptr(self.ARQ), ptr(self.obs)
+        b.prev_r, b.first, b.eps, b.allowed = (ptr(self.prev_r), ptr(self.first), ptr(self.eps),
+                                              ptr(self.allowed))
+        if hasattr(self, "t_u"):
+            b.t_u, b.t_v, b.t_keys = ptr(self.t_u), ptr(self.t_v), ptr(self.t_keys)
+            b.t_noise = ptr(self.t_noise) if h.noise else None
+        b.code_buf, b.unsynced = ptr(self._code_buf), ptr(self.unsynced)
+        b.improv = ptr(self.improv) if self.sync_F is not None else None
+        b.sync_F, b.fast_ok, b.slow_ok = ptr(self.sync_F), ptr(self.fast_ok), ptr(self.slow_ok)
+        b.acc, b.disc = ptr(self.acc), ptr(self.disc)
+        b.ended, b.won = ptr(self._ended), ptr(self._won)
+        if self.profile is not None:
+            if self._prof is None or len(self._prof) != self.R:
+                if self._prof is not None:
+                    self.profile += self._prof.sum(0)
+                self._prof = torch.zeros(self.R, len(PHASES), dtype=torch.float64)
+            b.prof = ptr(self._prof)
+        self._check_layout()
+
+    def phase_seconds(self) -> dict[str, float]:
+        """Seconds spent in each phase of the compiled move so far (``profile=True``)."""
+        total = self.profile + (self._prof.sum(0) if self._prof is not None else 0)
+        return dict(zip(PHASES, total.tolist(), strict=True))
+
+    def _check_layout(self) -> None:
+        """Every tensor the C code reads is contiguous, of the dtype it expects."""
+        want = {"S": torch.float32, "S2": torch.float32, "ARQ": torch.float32,
+                "obs": torch.float32, "prev_r": torch.float32, "first": torch.bool,
+                "eps": torch.float64, "allowed": torch.bool, "unsynced": torch.long,
+                "acc": torch.float64, "disc": torch.float64}
+        for name, dt in want.items():
+            t = getattr(self, name)
+            assert t.is_contiguous() and t.dtype == dt, name
+        env = self.env
+        for t, dt in ((env.pos, torch.long), (env.visited, torch.bool), (env.moves, torch.long),
+                      (env.mask, torch.bool), (env.open_moves, torch.bool),
+                      (env.reward_table, torch.float32), (env.nbr_safe, torch.long)):
+            assert t.is_contiguous() and t.dtype == dt
+
+    def _refill(self) -> None:
+        super()._refill()
+        self._point()
+
+    def tick(self) -> None:
+        h = self.h
+        k = self.tick_no % h.chunk
+        if k == 0:
+            self._refill()
+            self._flushed = 0
+        count = min(self.count + 1, h.replay_size)
+        learn = count > h.batch_size
+        if learn:
+            self.adam_step += 1
+        b = self._b
+        b.k, b.count, b.ptr, b.learn, b.step = k, count, self.ptr, learn, float(self.adam_step)
+        n_ended = self._lib.raddqn_tick(ctypes.byref(b))
+        self.ptr = (self.ptr + 1) % h.replay_size
+        self.count = count
+        self.tick_no += 1
+        if n_ended:
+            self._end_episodes(self._ended.clone(), self._won.clone())
+            if self.R:
+                self._point()
+        if k == h.chunk - 1:
+            self._flush()
+
+    def resolve_targets(self) -> None:
+        """Compute every target value still waiting (the state then holds no marker)."""
+        if self.R:
+            self._b.count = self.count
+            self._lib.raddqn_resolve(ctypes.byref(self._b))
+
+    def lane_state(self, lane: int) -> dict:
+        self.resolve_targets()
+        return super().lane_state(lane)

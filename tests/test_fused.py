@@ -1,0 +1,174 @@
+"""The fused training step (raddqn.fused) against the reference step (raddqn.train).
+
+The guarantees of the reference hold for the fused step on their own (reproducible, batch- and
+thread-independent, resumable: tests/test_train.py runs those tests with both steps); here,
+the two steps against each other (same rules, other rounding) and the fallback."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import torch
+
+from raddqn import fused
+from raddqn.greedy import greedy_path
+from raddqn.hyper import LOG_COLUMN, VARIANTS, Hyper, RunSpec
+from raddqn.runner import train_runs
+from raddqn.train import Trainer
+
+C = LOG_COLUMN
+
+
+def _same(a, b):
+    assert np.array_equal(a.logs, b.logs) and np.array_equal(a.codes, b.codes)
+    for k in a.params:
+        assert torch.equal(a.params[k], b.params[k]), k
+
+
+SPECS = [RunSpec("case1", "restricted", "vanilla", 3007), RunSpec("case1", "partial", "improvised", 2111),
+         RunSpec("case2", "vanilla", "improvised", 5), RunSpec("case2", "restricted", "improvised", 7)]
+
+
+@pytest.mark.parametrize("hyper", [Hyper(episodes=150, lr=0.0),
+                                   Hyper(episodes=60, lr=0.0, peek_test="paper", noise=False,
+                                         win_history="clean")])
+def test_with_a_frozen_network_the_steps_agree_move_for_move(hyper):
+    """With lr = 0 the networks never change, so no rounding can tip a decision: the two steps
+    must make the same moves and log the same episodes (floor rules, Algorithm 1 with its
+    gate, the minibatch draw, Algorithm 2 with its gates, epsilon), the loss sums to rounding."""
+    ref, fus = Trainer(SPECS, hyper), fused.FusedTrainer(SPECS, hyper)
+    for tr in (ref, fus):
+        while not tr.finished:
+            tr.tick()
+    exact = [C[k] for k in C if k not in ("loss_sum", "discounted_return")]
+    for r in range(len(SPECS)):
+        a, b = ref.results[r], fus.results[r]
+        assert np.array_equal(a.codes, b.codes)
+        assert np.array_equal(a.logs[:, exact], b.logs[:, exact])
+        assert np.allclose(a.logs, b.logs, rtol=1e-5, atol=1e-9)
+    logs = np.concatenate([ref.results[r].logs for r in range(len(SPECS))])
+    for k in ("sync_fast", "sync_slow", "sync_regular", "n_converted", "win"):
+        assert logs[:, C[k]].sum() > 0, k  # every rule really acted
+
+
+def test_learning_fused_follows_the_reference_until_rounding_diverges():
+    """Learning, the first step moves the weights alike (a wrong gradient would differ by
+    about the learning rate, 1e-3), and the moves agree until a near tie of Q values falls
+    the other way (measured: after 459 to 1502 moves)."""
+    h = Hyper(episodes=40)
+    ref, fus = Trainer(SPECS, h), fused.FusedTrainer(SPECS, h)
+    for _ in range(h.batch_size + 1):  # the first learning step happens on this tick
+        ref.tick()
+        fus.tick()
+    assert torch.equal(ref.obs, fus.obs) and torch.equal(ref.ARQ[..., :3], fus.ARQ[..., :3])
+    assert max(float((a - b).abs().max()) for a, b in zip(ref.P, fus.P, strict=True)) < 1e-4
+    for tr in (ref, fus):
+        while not tr.finished:
+            tr.tick()
+    for r in range(len(SPECS)):
+        a, b = ref.results[r].codes, fus.results[r].codes
+        n = min(len(a), len(b))
+        differ = np.flatnonzero(a[:n] != b[:n])
+        assert (differ[0] if len(differ) else n) > 150, SPECS[r].name
+
+
+def test_fused_numbers_do_not_depend_on_the_thread_count():
+    specs = [RunSpec("case1", "restricted", "improvised", 1), RunSpec("case2", "partial", "vanilla", 2),
+             RunSpec("case1", "vanilla", "vanilla", 3)]
+    h = Hyper(episodes=40)
+    one = train_runs(specs, h, step="fused")
+    before = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        two = train_runs(specs, h, step="fused")
+        alone = train_runs(specs[1:2], h, step="fused")  # alone, with two threads: no ghost
+    finally:
+        torch.set_num_threads(before)
+    for a, b in zip(one, two, strict=True):
+        _same(a, b)
+    _same(alone[0], one[1])
+
+
+def test_the_steps_resolve_and_record_themselves(tmp_path):
+    import json
+
+    assert fused.resolve_step("reference") == "reference"
+    assert fused.resolve_step("auto") == "fused"  # this machine builds it
+    assert fused.resolve_step("auto", Hyper(compound_sf=True)) == "reference"
+    with pytest.raises(RuntimeError, match="compound_sf"):
+        fused.resolve_step("fused", Hyper(compound_sf=True))
+    with pytest.raises(ValueError, match="step must be one of"):
+        fused.resolve_step("fast")
+    spec = RunSpec("case1", "vanilla", "vanilla", 1)
+    for step in ("fused", "reference"):
+        train_runs([spec], Hyper(episodes=5), out_dirs=[tmp_path / step], step=step)
+        assert json.loads((tmp_path / step / "run.json").read_text())["step"] == step
+
+
+def test_without_a_compiler_auto_falls_back_in_one_line_and_fused_refuses(tmp_path):
+    """A fresh process with no compiler on PATH and an empty build cache: ``auto`` trains with
+    the reference step after one line on stderr; ``--step fused`` is a one-line usage error."""
+    env = {"PATH": str(tmp_path), "RADDQN_BUILD_DIR": str(tmp_path / "build"),
+           "HOME": str(tmp_path)}
+    base = [sys.executable, "-m", "raddqn.cli", "train", "--case", "case1", "--exploration",
+            "vanilla", "--sync", "vanilla", "--seed", "1", "--episodes", "3", "--quiet"]
+    auto = subprocess.run([*base, "--out", str(tmp_path / "a")], env=env, capture_output=True,
+                          text=True)
+    assert auto.returncode == 0, auto.stderr
+    lines = auto.stderr.strip().splitlines()
+    assert len(lines) == 1 and "no C++ compiler" in lines[0] and "reference step" in lines[0]
+    assert '"step": "reference"' in (tmp_path / "a" / "run.json").read_text()
+    forced = subprocess.run([*base, "--out", str(tmp_path / "b"), "--step", "fused"], env=env,
+                            capture_output=True, text=True)
+    assert forced.returncode == 2 and len(forced.stderr.strip().splitlines()) == 1
+    assert "--step fused: cannot build the fused step" in forced.stderr
+    assert not (tmp_path / "b").exists()
+
+
+def test_a_checkpoint_holds_every_target_value():
+    """The fused step computes target values lazily (NaN until needed); a lane state fills
+    them first, with the bits an eager computation gives (the reference's, up to rounding)."""
+    h = Hyper(episodes=30)
+    tr = fused.FusedTrainer([RunSpec("case1", "vanilla", "vanilla", 4)], h)
+    while tr.tick_no < 2 * h.chunk:
+        tr.tick()
+    q = tr.ARQ[0, :tr.count, 3]
+    pending = q.isnan()
+    assert pending.any()  # the lazy rule really defers
+    kept = q[~pending].clone()
+    st = tr.lane_state(0)
+    after = st["ARQ"][:tr.count, 3]
+    assert not after.isnan().any() and torch.equal(after[~pending], kept)
+    # eager: the target network on the stored next states
+    vT = tr.mlp.views([t[:1] for t in tr.P_target])
+    from raddqn.qnet import forward
+
+    eager = forward(vT, tr.S2[:1, :tr.count], h.leaky_slope).amax(2)[0]
+    assert float((eager - after).abs().max()) < 1e-5
+
+
+@pytest.mark.slow
+def test_learning_outcomes_agree_on_a_small_grid():
+    """Cases I and II x 6 variants x 2 seeds, 300 episodes, with each step. Once their moves
+    diverge, a fused and a reference run of one seed are as different as two seeds, so Table
+    II's metric (mean reward per step over a run's episodes) is compared as seeds are: the
+    mean over the 24 runs within 0.05 (measured: fused - reference = +0.003, standard error of
+    the paired difference 0.016), each run within 0.3 (measured at most 0.21; two seeds of one
+    variant differ by up to 0.45), and the greedy paths that reach E within two of 24
+    (measured 24 and 23)."""
+    h = Hyper(episodes=300)
+    specs = [RunSpec(c, e, s, seed) for c in ("case1", "case2") for e, s in VARIANTS
+             for seed in (3007, 2111)]
+
+    def outcomes(step):
+        res = train_runs(specs, h, step=step)
+        rps = np.array([(r.logs[:, C["return"]] / r.logs[:, C["steps"]]).mean() for r in res])
+        return rps, sum(greedy_path(r.params, r.case, h)[2] for r in res)
+
+    (ref, ref_reach), (fus, fus_reach) = outcomes("reference"), outcomes("fused")
+    assert abs(fus.mean() - ref.mean()) < 0.05
+    assert np.abs(fus - ref).max() < 0.3
+    assert abs(fus_reach - ref_reach) <= 2
