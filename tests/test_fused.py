@@ -58,11 +58,12 @@ def test_learning_fused_follows_the_reference_until_rounding_diverges():
     """Learning, the first step moves the weights alike (a wrong gradient would differ by
     about the learning rate, 1e-3), and the moves agree until a near tie of Q values falls
     the other way (measured: after 459 to 1502 moves)."""
-    h = Hyper(episodes=40)
+    h = Hyper(episodes=40, chunk=31)  # the fused trainer ticks a chunk per call
     ref, fus = Trainer(SPECS, h), fused.FusedTrainer(SPECS, h)
-    for _ in range(h.batch_size + 1):  # the first learning step happens on this tick
+    for _ in range(h.chunk):  # the first learning step happens on the last of these ticks
         ref.tick()
-        fus.tick()
+    fus.tick()
+    assert fus.tick_no == ref.tick_no == h.batch_size + 1
     assert torch.equal(ref.obs, fus.obs) and torch.equal(ref.ARQ[..., :3], fus.ARQ[..., :3])
     assert max(float((a - b).abs().max()) for a, b in zip(ref.P, fus.P, strict=True)) < 1e-4
     for tr in (ref, fus):

@@ -53,7 +53,7 @@ FLAGS = ("-O3", "-march=native", "-mprefer-vector-width=512", "-fopenmp", "-fno-
 SOURCE = "fused_step.cpp"
 #: the phases of a fused move, as timed with ``FusedTrainer(profile=True)``
 PHASES = ("online forward (act + minibatch)", "act, move, remember", "target values (lazy)",
-          "backward + Adam", "target update (copy + whole memory)")
+          "backward + Adam", "target update (copy + whole memory)", "episode ends")
 _lib: ctypes.CDLL | None = None
 _problem: str | None = None
 _said: set[str] = set()
@@ -69,22 +69,25 @@ class _Batch(ctypes.Structure):
     _fields_ = [
         *[(n, _I) for n in ("R", "D", "H1", "H2", "C", "M", "B", "T", "NLOG", "threads")],
         ("psize", _I * 6),
-        *[(n, _I) for n in ("key64", "noise", "peek_release", "max_moves", "c_return",
-                            "c_disc_return")],
+        *[(n, _I) for n in ("key64", "noise", "peek_release", "max_moves", "episodes",
+                            "win_history_clean", "pr_min_episodes", "pr_window",
+                            "improv_min_episodes", "improv_min_wins", "improv_last_wins",
+                            "improv_exclude_last", "c_return", "c_disc_return")],
         ("c_type", _I * 3),
         *[(n, _I) for n in ("c_loss_sum", "c_loss_count", "c_sync_regular", "c_sync_fast",
                             "c_sync_slow")],
         *[(n, _F) for n in ("gamma", "slope", "lr", "beta1", "beta2", "adam_eps", "sync_every",
-                            "slowness")],
-        *[(n, _I) for n in ("k", "count", "ptr", "learn")],
-        ("step", _F),
-        *[(n, _P) for n in ("nbr", "open_moves", "reward_table", "exit", "base_obs", "pos",
-                            "visited", "moves", "mask")],
+                            "slowness", "eps_min", "eps_decay", "pr_threshold")],
+        *[(n, _I) for n in ("c_steps", "c_win", "c_epsilon", "k0", "count0", "ptr0")],
+        ("step0", _F),
+        *[(n, _P) for n in ("nbr", "open_moves", "reward_table", "exit", "start", "base_obs",
+                            "pos", "visited", "moves", "mask")],
         *[(n, _P * 6) for n in ("P", "PT", "m1", "m2")],
-        *[(n, _P) for n in ("S", "S2", "ARQ", "obs", "prev_r", "first", "eps", "allowed", "t_u",
-                            "t_v", "t_noise", "t_keys", "code_buf", "unsynced", "improv",
-                            "sync_F", "fast_ok", "slow_ok", "acc", "disc", "ended", "won",
-                            "prof")],
+        *[(n, _P) for n in ("S", "S2", "ARQ", "obs", "prev_r", "first", "eps", "allowed", "expl",
+                            "t_u", "t_v", "t_noise", "t_keys", "code_buf", "unsynced", "improv",
+                            "sync_F", "fast_ok", "slow_ok", "acc", "disc", "logs", "bad",
+                            "ep", "entries", "wins", "win_hist", "win_steps", "steps_hist",
+                            "steps_total", "rwf", "rwf_best", "rwf_new_max", "prof")],
     ]
 
 
@@ -156,8 +159,8 @@ def load_library() -> ctypes.CDLL:
         raise RuntimeError(_problem)
     try:
         lib = ctypes.CDLL(str(_build()))
-        lib.raddqn_tick.restype = ctypes.c_int64
-        lib.raddqn_tick.argtypes = [ctypes.POINTER(_Batch)]
+        lib.raddqn_run.restype = None
+        lib.raddqn_run.argtypes = [ctypes.POINTER(_Batch)]
         lib.raddqn_resolve.restype = None
         lib.raddqn_resolve.argtypes = [ctypes.POINTER(_Batch)]
         lib.raddqn_batch_size.restype = ctypes.c_int64
@@ -214,7 +217,11 @@ def make_trainer(specs, hyper: Hyper | None = None, cases_path=None, device="cpu
 
 
 class FusedTrainer(Trainer):
-    """:class:`raddqn.train.Trainer` with its tick in compiled code (CPU, float32)."""
+    """:class:`raddqn.train.Trainer` whose :meth:`tick` trains every run through the rest of
+    the current chunk of ``h.chunk`` ticks in compiled code (CPU, float32): each run on one
+    thread, move after move with its weights hot in cache, its episode ends included. Between
+    calls, the random streams are refilled and finished runs retired, as the reference does
+    it; checkpoints fall on chunk boundaries there too, so nothing else changes."""
 
     step_name = "fused"
 
@@ -233,10 +240,14 @@ class FusedTrainer(Trainer):
     def _needs_ghosts(self) -> bool:
         return False  # one thread computes a run, whatever the thread count
 
+    def _gates(self) -> None:
+        super()._gates()
+        if self.sync_F is None:  # no improvised run: the compiled step still wants the arrays
+            z = torch.zeros(self.R, device=self.device)
+            self.sync_F, self.fast_ok, self.slow_ok = z.double(), z.bool(), z.bool()
+
     def _bind(self) -> None:
         super()._bind()
-        self._ended = torch.zeros(self.R, dtype=torch.bool)
-        self._won = torch.zeros(self.R, dtype=torch.bool)
         self._point()
 
     def _point(self) -> None:
@@ -251,6 +262,12 @@ class FusedTrainer(Trainer):
             b.psize[i] = t[0].numel()
         b.key64 = key_dtype(h.replay_size) == torch.int64
         b.noise, b.peek_release, b.max_moves = h.noise, h.peek_test == "release", h.max_moves
+        b.episodes, b.win_history_clean = h.episodes, h.win_history == "clean"
+        b.pr_min_episodes, b.pr_window, b.pr_threshold = (h.pr_min_episodes, h.pr_window,
+                                                          h.pr_threshold)
+        b.improv_min_episodes, b.improv_min_wins = h.improv_min_episodes, h.improv_min_wins
+        b.improv_last_wins, b.improv_exclude_last = h.improv_last_wins, h.improv_exclude_last
+        b.eps_min, b.eps_decay = h.eps_min, h.eps_decay
         C = LOG_COLUMN
         b.c_return, b.c_disc_return = C["return"], C["discounted_return"]
         for i, c in enumerate(("n_random", "n_model", "n_converted")):
@@ -258,86 +275,86 @@ class FusedTrainer(Trainer):
         b.c_loss_sum, b.c_loss_count = C["loss_sum"], C["loss_count"]
         b.c_sync_regular, b.c_sync_fast, b.c_sync_slow = (C["sync_regular"], C["sync_fast"],
                                                           C["sync_slow"])
+        b.c_steps, b.c_win, b.c_epsilon = C["steps"], C["win"], C["epsilon"]
         b.gamma, b.slope, b.lr = h.gamma, h.leaky_slope, h.lr
         b.beta1, b.beta2 = h.adam_betas
         b.adam_eps, b.sync_every, b.slowness = h.adam_eps, h.sync_every, h.slowness
-        b.nbr, b.open_moves, b.reward_table = ptr(env.nbr_safe), ptr(env.open_moves), ptr(
-            env.reward_table)
-        b.exit, b.base_obs, b.pos = ptr(env.exit), ptr(env.base_obs), ptr(env.pos)
-        b.visited, b.moves, b.mask = ptr(env.visited), ptr(env.moves), ptr(env.mask)
+        arrays = {  # field: (tensor, dtype)
+            "nbr": (env.nbr_safe, torch.long), "open_moves": (env.open_moves, torch.bool),
+            "reward_table": (env.reward_table, torch.float32), "exit": (env.exit, torch.long),
+            "start": (env.start, torch.long), "base_obs": (env.base_obs, torch.float32),
+            "pos": (env.pos, torch.long), "visited": (env.visited, torch.bool),
+            "moves": (env.moves, torch.long), "mask": (env.mask, torch.bool),
+            "S": (self.S, torch.float32), "S2": (self.S2, torch.float32),
+            "ARQ": (self.ARQ, torch.float32), "obs": (self.obs, torch.float32),
+            "prev_r": (self.prev_r, torch.float32), "first": (self.first, torch.bool),
+            "eps": (self.eps, torch.float64), "allowed": (self.allowed, torch.bool),
+            "expl": (self.expl, torch.long), "code_buf": (self._code_buf, torch.int32),
+            "unsynced": (self.unsynced, torch.long), "improv": (self.improv, torch.bool),
+            "sync_F": (self.sync_F, torch.float64), "fast_ok": (self.fast_ok, torch.bool),
+            "slow_ok": (self.slow_ok, torch.bool), "acc": (self.acc, torch.float64),
+            "disc": (self.disc, torch.float64), "logs": (self.logs, torch.float64),
+            "bad": (self.bad, torch.bool), "ep": (self.ep, torch.long),
+            "entries": (self.entries, torch.long), "wins": (self.wins, torch.long),
+            "win_hist": (self.win_hist, torch.bool), "win_steps": (self.win_steps, torch.float64),
+            "steps_hist": (self.steps_hist, torch.float64),
+            "steps_total": (self.steps_total, torch.float64), "rwf": (self.rwf, torch.float64),
+            "rwf_best": (self.rwf_best, torch.float64),
+            "rwf_new_max": (self.rwf_new_max, torch.bool),
+        }
+        if hasattr(self, "t_u"):
+            arrays.update(t_u=(self.t_u, torch.float64), t_v=(self.t_v, torch.float64),
+                          t_keys=(self.t_keys, key_dtype(h.replay_size)))
+            if h.noise:
+                arrays["t_noise"] = (self.t_noise, torch.float32)
+        for name, (t, dt) in arrays.items():
+            if not (t.is_contiguous() and t.dtype == dt and t.device.type == "cpu"):
+                raise RuntimeError(f"fused step: {name} is not a contiguous CPU {dt} tensor")
+            setattr(b, name, t.data_ptr())
         for i in range(6):
             b.P[i], b.PT[i] = ptr(self.P[i]), ptr(self.P_target[i])
             b.m1[i], b.m2[i] = ptr(self.m[i]), ptr(self.v[i])
-        b.S, b.S2, b.ARQ, b.obs = ptr(self.S), ptr(self.S2), ptr(self.ARQ), ptr(self.obs)
-        b.prev_r, b.first, b.eps, b.allowed = (ptr(self.prev_r), ptr(self.first), ptr(self.eps),
-                                              ptr(self.allowed))
-        if hasattr(self, "t_u"):
-            b.t_u, b.t_v, b.t_keys = ptr(self.t_u), ptr(self.t_v), ptr(self.t_keys)
-            b.t_noise = ptr(self.t_noise) if h.noise else None
-        b.code_buf, b.unsynced = ptr(self._code_buf), ptr(self.unsynced)
-        b.improv = ptr(self.improv) if self.sync_F is not None else None
-        b.sync_F, b.fast_ok, b.slow_ok = ptr(self.sync_F), ptr(self.fast_ok), ptr(self.slow_ok)
-        b.acc, b.disc = ptr(self.acc), ptr(self.disc)
-        b.ended, b.won = ptr(self._ended), ptr(self._won)
         if self.profile is not None:
             if self._prof is None or len(self._prof) != self.R:
                 if self._prof is not None:
                     self.profile += self._prof.sum(0)
                 self._prof = torch.zeros(self.R, len(PHASES), dtype=torch.float64)
             b.prof = ptr(self._prof)
-        self._check_layout()
 
     def phase_seconds(self) -> dict[str, float]:
         """Seconds spent in each phase of the compiled move so far (``profile=True``)."""
         total = self.profile + (self._prof.sum(0) if self._prof is not None else 0)
         return dict(zip(PHASES, total.tolist(), strict=True))
 
-    def _check_layout(self) -> None:
-        """Every tensor the C code reads is contiguous, of the dtype it expects."""
-        want = {"S": torch.float32, "S2": torch.float32, "ARQ": torch.float32,
-                "obs": torch.float32, "prev_r": torch.float32, "first": torch.bool,
-                "eps": torch.float64, "allowed": torch.bool, "unsynced": torch.long,
-                "acc": torch.float64, "disc": torch.float64}
-        for name, dt in want.items():
-            t = getattr(self, name)
-            assert t.is_contiguous() and t.dtype == dt, name
-        env = self.env
-        for t, dt in ((env.pos, torch.long), (env.visited, torch.bool), (env.moves, torch.long),
-                      (env.mask, torch.bool), (env.open_moves, torch.bool),
-                      (env.reward_table, torch.float32), (env.nbr_safe, torch.long)):
-            assert t.is_contiguous() and t.dtype == dt
-
     def _refill(self) -> None:
         super()._refill()
         self._point()
 
     def tick(self) -> None:
+        """The rest of the current chunk: ``h.chunk - tick_no % h.chunk`` ticks at once."""
         h = self.h
-        k = self.tick_no % h.chunk
-        if k == 0:
+        k0 = self.tick_no % h.chunk
+        if k0 == 0:
             self._refill()
             self._flushed = 0
-        count = min(self.count + 1, h.replay_size)
-        learn = count > h.batch_size
-        if learn:
-            self.adam_step += 1
         b = self._b
-        b.k, b.count, b.ptr, b.learn, b.step = k, count, self.ptr, learn, float(self.adam_step)
-        n_ended = self._lib.raddqn_tick(ctypes.byref(b))
-        self.ptr = (self.ptr + 1) % h.replay_size
-        self.count = count
-        self.tick_no += 1
-        if n_ended:
-            self._end_episodes(self._ended.clone(), self._won.clone())
-            if self.R:
-                self._point()
-        if k == h.chunk - 1:
-            self._flush()
+        b.k0, b.count0, b.ptr0, b.step0 = k0, self.count, self.ptr, float(self.adam_step)
+        self._lib.raddqn_run(ctypes.byref(b))
+        n = h.chunk - k0  # every lane's fill level, slot and Adam steps move on alike
+        learning = sum(min(self.count + i, h.replay_size) > h.batch_size for i in range(1, n + 1))
+        self.count = min(self.count + n, h.replay_size)
+        self.ptr = (self.ptr + n) % h.replay_size
+        self.adam_step += learning
+        self.tick_no += n
+        self._flush()
+        done = ((self.ep >= h.episodes) | self.bad) & self.real
+        if bool(done.any()):
+            self._retire(done)
 
     def resolve_targets(self) -> None:
         """Compute every target value still waiting (the state then holds no marker)."""
         if self.R:
-            self._b.count = self.count
+            self._b.count0 = self.count
             self._lib.raddqn_resolve(ctypes.byref(self._b))
 
     def lane_state(self, lane: int) -> dict:

@@ -100,7 +100,8 @@ def train_runs(
                         st["identity"] = ident[members[run]]
                         rio.save_checkpoint(out_dirs[members[run]], st)
                 next_ck += checkpoint_every
-            tr.tick()
+            before = tr.tick_no
+            tr.tick()  # one tick (reference) or the rest of a chunk (fused)
             for run, res in tr.results.items():
                 if run not in written:
                     written.add(run)
@@ -113,7 +114,7 @@ def train_runs(
                         greedy = (greedy_summary(res.params, res.case, h, seed=res.spec.seed)
                                   if res.status == "complete" else None)
                         rio.write_run(res, h, out_dirs[members[run]], info, greedy)
-            if progress is not None and tr.tick_no % 256 == 0:
+            if progress is not None and tr.tick_no // 256 > before // 256:
                 progress(tr)
         if progress is not None:  # the batch's last state too (a progress bar ends full)
             progress(tr)

@@ -142,20 +142,26 @@ struct Batch {
   // sizes
   int64_t R, D, H1, H2, C, M, B, T, NLOG, threads;
   int64_t psize[6];  // floats per run of each parameter tensor (raddqn.qnet.MLP.shapes)
-  int64_t key64, noise, peek_release, max_moves;
+  int64_t key64, noise, peek_release, max_moves, episodes, win_history_clean;
+  int64_t pr_min_episodes, pr_window, improv_min_episodes, improv_min_wins, improv_last_wins,
+      improv_exclude_last;
   // log columns (raddqn.hyper.LOG_COLUMN)
   int64_t c_return, c_disc_return, c_type[3], c_loss_sum, c_loss_count, c_sync_regular,
       c_sync_fast, c_sync_slow;
   // hyperparameters
-  double gamma, slope, lr, beta1, beta2, adam_eps, sync_every, slowness;
-  // this tick
-  int64_t k, count, ptr, learn;
-  double step;  // Adam's step count after this update
+  double gamma, slope, lr, beta1, beta2, adam_eps, sync_every, slowness, eps_min, eps_decay,
+      pr_threshold;
+  int64_t c_steps, c_win, c_epsilon;
+  // this call: ticks k0 .. T-1 of the chunk; the replay fill, its write slot and Adam's step
+  // count before tick k0 (the same for every lane: each moves once a tick)
+  int64_t k0, count0, ptr0;
+  double step0;
   // the floors (raddqn.core.GridBatch)
   const int64_t* nbr;        // (C, 8) target cell of each move, clamped
   const bool* open_moves;    // (R, C, 8)
   const float* reward_table; // (R, C)
   const int64_t* exit;       // (R,)
+  const int64_t* start;      // (R,)
   const float* base_obs;     // (R, D)
   int64_t* pos;              // (R,)
   bool* visited;             // (R, C)
@@ -174,22 +180,34 @@ struct Batch {
   float* obs;          // (R, D)
   float* prev_r;       // (R,)
   bool* first;         // (R,)
-  const double* eps;   // (R,)
-  const bool* allowed; // (R,) Algorithm 1's gate
+  double* eps;         // (R,)
+  bool* allowed;       // (R,) Algorithm 1's gate
+  const int64_t* expl; // (R,) 0 vanilla, 1 restricted, 2 partial
   const double* t_u;   // (T, R)
   const double* t_v;   // (T, R)
   const float* t_noise;  // (T, R, D) or null
   const void* t_keys;    // (T, R, M) int32 or int64
   int32_t* code_buf;     // (T, R)
   int64_t* unsynced;     // (R,)
-  const bool* improv;    // (R,) or null (no improvised run)
-  const double* sync_F;  // (R,) Algorithm 2's gates (raddqn.sync.improvised_gates)
-  const bool* fast_ok;
-  const bool* slow_ok;
-  double* acc;   // (R, NLOG)
+  const bool* improv;    // (R,)
+  double* sync_F;        // (R,) Algorithm 2's gates (raddqn.sync.improvised_gates)
+  bool* fast_ok;
+  bool* slow_ok;
+  double* acc;   // (R, NLOG) this episode's sums
   double* disc;  // (R,)
-  bool* ended;   // (R,) out
-  bool* won;     // (R,) out
+  double* logs;  // (R, episodes, NLOG)
+  bool* bad;     // (R,) a loss became NaN or infinite
+  // the win history (raddqn.history.WinHistory)
+  int64_t* ep;
+  int64_t* entries;
+  int64_t* wins;
+  bool* win_hist;       // (R, pr_window)
+  double* win_steps;    // (R, improv_last_wins)
+  double* steps_hist;   // (R, improv_exclude_last)
+  double* steps_total;
+  double* rwf;
+  double* rwf_best;
+  bool* rwf_new_max;
   double* prof;  // (R, N_PHASES) seconds per phase, accumulated; null: not timed
 };
 
@@ -203,7 +221,7 @@ namespace {
 enum Slot { S_ACTION = 0, S_REWARD = 1, S_DISCOUNT = 2, S_QNEXT = 3, S_FIELDS = 4 };
 
 // The phases of a move, timed when Batch.prof is set (raddqn.fused.PHASES, same order).
-enum Phase { T_FORWARD, T_ACT, T_TARGET, T_LEARN, T_SYNC, N_PHASES };
+enum Phase { T_FORWARD, T_ACT, T_TARGET, T_LEARN, T_SYNC, T_EPISODE, N_PHASES };
 
 struct Clock {
   double* out;
@@ -332,8 +350,8 @@ void sample(const K* keys, int count, int B, int* out) {
 // PyTorch's Adam update (torch._fused_adam_, no weight decay) at one step count.
 struct Adam {
   float step_size, inv_bc2_sqrt, w1, beta2, w2, eps;
-  explicit Adam(const Batch& b) {
-    const double bc1 = 1 - std::pow(b.beta1, b.step), bc2 = 1 - std::pow(b.beta2, b.step);
+  Adam(const Batch& b, double step) {
+    const double bc1 = 1 - std::pow(b.beta1, step), bc2 = 1 - std::pow(b.beta2, step);
     step_size = (float)(b.lr / bc1);
     inv_bc2_sqrt = (float)(1 / std::sqrt(bc2));
     w1 = (float)(1 - b.beta1);
@@ -367,11 +385,19 @@ void col_sum(const float* a, int rows, int cols, float* out) {
     for (int j = 0; j < cols; j++) out[j] += a[i * cols + j];
 }
 
-// One run's move (raddqn.train.Trainer.tick, steps 1 to 5).
-void run_move(const Batch& b, int64_t lane, Scratch& s) {
+// What one tick shares across lanes.
+struct Tick {
+  int64_t k, count, ptr;  // chunk index, replay fill after this move, this move's slot
+  bool learn;
+  double step;  // Adam's step count after this move's update
+};
+
+// One run's move (raddqn.train.Trainer.tick, steps 1 to 5); returns whether the episode ended.
+bool run_move(const Batch& b, const Tick& tk, int64_t lane, Scratch& s, Clock& clock,
+              bool& won_out) {
   const int D = b.D, H1 = b.H1, H2 = b.H2, M = b.M, B = b.B;
-  const int64_t R = b.R, k = b.k, p = b.ptr;
-  const int count = (int)b.count;  // after this move is stored
+  const int64_t R = b.R, k = tk.k, p = tk.ptr;
+  const int count = (int)tk.count;  // after this move is stored
   const float slope = (float)b.slope;
   const Net net = net_of(b.P, lane, b);
   float* S = b.S + lane * M * D;
@@ -379,18 +405,17 @@ void run_move(const Batch& b, int64_t lane, Scratch& s) {
   float* ARQ = b.ARQ + lane * M * S_FIELDS;
   float* obs = b.obs + lane * D;
   double* acc = b.acc + lane * b.NLOG;
-  Clock clock(b.prof ? b.prof + lane * N_PHASES : nullptr);
 
   // the minibatch of this move (it may hold this move's own slot p)
   int* idx = s.idx.data();
-  if (b.learn) {
+  if (tk.learn) {
     const long off = (k * R + lane) * M;
     if (b.key64) sample(static_cast<const int64_t*>(b.t_keys) + off, count, B, idx);
     else sample(static_cast<const int32_t*>(b.t_keys) + off, count, B, idx);
   }
   std::memcpy(S + p * D, obs, D * sizeof(float));
   // one forward pass: row 0 the acting input, rows 1..B the minibatch (same weights)
-  const int m = b.learn ? B + 1 : 1;
+  const int m = tk.learn ? B + 1 : 1;
   Pass& f = s.on;
   std::memcpy(f.x.data(), obs, D * sizeof(float));
   for (int j = 0; j < m - 1; j++)
@@ -461,7 +486,7 @@ void run_move(const Batch& b, int64_t lane, Scratch& s) {
 
   // 3. learn: the MSE gradient of eq. 1 on the minibatch (raddqn.qnet.mse_grad), then Adam
   float loss = 0.f;
-  if (b.learn) {
+  if (tk.learn) {
     bool stale = false;
     for (int j = 0; j < B; j++) stale |= std::isnan(ARQ[idx[j] * S_FIELDS + S_QNEXT]);
     if (stale) {  // every slot still waiting for its target value, in one pass
@@ -491,7 +516,7 @@ void run_move(const Batch& b, int64_t lane, Scratch& s) {
     const float* x = f.x.data() + D;
     float* pack = s.pack.data();
     // Adam on each bias as soon as its gradient is known, on the weights at the end
-    const Adam adam(b);
+    const Adam adam(b, tk.step);
     float* P[6];
     float* m1[6];
     float* m2[6];
@@ -548,7 +573,7 @@ void run_move(const Batch& b, int64_t lane, Scratch& s) {
   acc[b.c_return] += rr;
   acc[b.c_disc_return] += b.disc[lane] * rr;
   acc[b.c_type[atype]] += 1.0;
-  if (b.learn) {
+  if (tk.learn) {
     acc[b.c_loss_sum] += (double)loss;
     acc[b.c_loss_count] += 1.0;
   }
@@ -556,28 +581,154 @@ void run_move(const Batch& b, int64_t lane, Scratch& s) {
   b.prev_r[lane] = r;
   const bool end = won || fail;
   b.first[lane] = end;
-  b.ended[lane] = end;
-  b.won[lane] = won;
+  won_out = won;
   std::memcpy(obs, s2, D * sizeof(float));
+  return end;
+}
+
+// --- episode ends (raddqn.train.Trainer._end_episodes, raddqn.history, Algorithm 1's gate,
+// Algorithm 2's gates, the epsilon schedule), for one lane
+
+template <typename T>
+void push(T* hist, int64_t n, T value) {  // raddqn.history._push: oldest first
+  for (int64_t i = 0; i + 1 < n; i++) hist[i] = hist[i + 1];
+  hist[n - 1] = value;
+}
+
+struct History {  // one lane's view of raddqn.history.WinHistory
+  const Batch& b;
+  int64_t lane;
+  int64_t& entries() const { return b.entries[lane]; }
+  int64_t& wins() const { return b.wins[lane]; }
+  double fraction() const { return (double)wins() / (double)std::max<int64_t>(entries(), 1); }
+  void append_fraction(double v) const {  // raddqn.history._append_fraction
+    b.rwf[lane] = v;
+    b.rwf_new_max[lane] = v > b.rwf_best[lane];
+    b.rwf_best[lane] = std::max(b.rwf_best[lane], v);
+  }
+  void append_outcome(bool won, double steps) const {  // raddqn.history._append_outcome
+    entries() += 1;
+    wins() += won;
+    push(b.win_hist + lane * b.pr_window, b.pr_window, won);
+    push(b.steps_hist + lane * b.improv_exclude_last, b.improv_exclude_last, steps);
+    if (won) push(b.win_steps + lane * b.improv_last_wins, b.improv_last_wins, steps);
+    b.steps_total[lane] += steps;
+  }
+};
+
+double mean(const double* x, int64_t n) {
+  double t = 0;
+  for (int64_t i = 0; i < n; i++) t += x[i];
+  return t / (double)n;
+}
+
+// raddqn.exploration.conversion_allowed
+bool conversion_allowed(const Batch& b, int64_t lane) {
+  int64_t w = 0;
+  for (int64_t i = 0; i < b.pr_window; i++) w += b.win_hist[lane * b.pr_window + i];
+  const bool gate = b.ep[lane] > b.pr_min_episodes &&
+                    (float)w / (float)b.pr_window > (float)b.pr_threshold;
+  const int64_t e = b.expl[lane];
+  return e == 1 || (e == 2 && gate);
+}
+
+// raddqn.sync.improvised_gates (S_f not compounded)
+void improvised_gates(const Batch& b, int64_t lane) {
+  const bool active = b.improv[lane] && b.ep[lane] > b.improv_min_episodes;
+  const int64_t entries = b.entries[lane], wins = b.wins[lane];
+  const double R = (double)wins / (double)std::max<int64_t>(entries, 1);
+  b.sync_F[lane] = b.sync_every * (1 - R);
+  const bool go = active && b.rwf[lane] < 1;
+  const double last_wins = mean(b.win_steps + lane * b.improv_last_wins, b.improv_last_wins);
+  double recent = 0;
+  for (int64_t i = 0; i < b.improv_exclude_last; i++)
+    recent += b.steps_hist[lane * b.improv_exclude_last + i];
+  const double older = (b.steps_total[lane] - recent) /
+                       (double)std::max<int64_t>(entries - b.improv_exclude_last, 1);
+  const bool few = go && wins < b.improv_min_wins, many = go && wins > b.improv_min_wins;
+  b.fast_ok[lane] = (few || (many && last_wins < older)) && b.rwf_new_max[lane];
+  b.slow_ok[lane] = few || many;
+}
+
+// One lane's episode end; returns whether the run is done (all episodes, or a bad loss).
+bool end_episode(const Batch& b, int64_t lane, bool won) {
+  double* acc = b.acc + lane * b.NLOG;
+  const double steps = (double)b.moves[lane];
+  acc[b.c_steps] = steps;
+  acc[b.c_win] = won;
+  acc[b.c_epsilon] = b.eps[lane];
+  if (!std::isfinite(acc[b.c_loss_sum])) b.bad[lane] = true;
+  const int64_t row = std::min(b.ep[lane], b.episodes - 1);
+  std::memcpy(b.logs + (lane * b.episodes + row) * b.NLOG, acc, b.NLOG * sizeof(double));
+  // raddqn.history.record_episodes
+  const History h{b, lane};
+  b.ep[lane] += 1;
+  if (b.win_history_clean) {
+    h.append_outcome(won, steps);
+    h.append_fraction(h.fraction());
+  } else {
+    const bool twice = won && steps == (double)(b.max_moves + 1);  // a win, then a failure
+    if (won) h.append_fraction(h.fraction());  // a win: the fraction before it
+    h.append_outcome(won, steps);
+    if (twice) h.append_outcome(false, steps);
+    if (!won || twice) h.append_fraction(h.fraction());  // a failure: the fraction after it
+  }
+  if (b.eps[lane] > b.eps_min) b.eps[lane] -= b.eps_decay;  // raddqn.exploration.next_epsilon
+  b.allowed[lane] = conversion_allowed(b, lane);
+  if (b.improv[lane]) improvised_gates(b, lane);
+  std::fill(acc, acc + b.NLOG, 0.0);
+  b.disc[lane] = 1.0;
+  b.prev_r[lane] = 0.f;
+  // raddqn.core.GridBatch.reset and observe (no noise on an episode's first observation)
+  const int64_t start = b.start[lane];
+  b.pos[lane] = start;
+  b.moves[lane] = 0;
+  bool* vis = b.visited + lane * b.C;
+  std::fill(vis, vis + b.C, false);
+  vis[start] = true;
+  const bool* open = b.open_moves + (lane * b.C + start) * NA;
+  for (int a = 0; a < NA; a++) b.mask[lane * NA + a] = open[a] && !vis[b.nbr[start * NA + a]];
+  float* obs = b.obs + lane * b.D;
+  std::memcpy(obs, b.base_obs + lane * b.D, b.D * sizeof(float));
+  obs[start] += 1.f;
+  return b.ep[lane] >= b.episodes || b.bad[lane];
+}
+
+// One lane through ticks k0 .. T-1 of the chunk, or until its run is done.
+void run_lane(const Batch& b, int64_t lane, Scratch& s) {
+  Clock clock(b.prof ? b.prof + lane * N_PHASES : nullptr);
+  if (b.ep[lane] >= b.episodes || b.bad[lane]) return;
+  Tick tk{0, b.count0, b.ptr0, false, b.step0};
+  for (int64_t k = b.k0; k < b.T; k++) {
+    tk.k = k;
+    tk.count = std::min<int64_t>(tk.count + 1, b.M);
+    tk.learn = tk.count > b.B;
+    if (tk.learn) tk.step += 1;
+    bool won = false;
+    const bool ended = run_move(b, tk, lane, s, clock, won);
+    tk.ptr = (tk.ptr + 1) % b.M;
+    if (ended) {
+      const bool done = end_episode(b, lane, won);
+      clock.lap(T_EPISODE);
+      if (done) return;
+    }
+  }
 }
 
 }  // namespace
 
 extern "C" {
 
-// One tick of every lane; returns how many episodes ended.
-int64_t raddqn_tick(const Batch* bp) {
+// Every lane through the rest of the chunk (ticks k0 .. T-1), each on one thread.
+void raddqn_run(const Batch* bp) {
   const Batch& b = *bp;
 #pragma omp parallel num_threads((int)b.threads)
   {
     static thread_local Scratch s;
     s.fit(b);
 #pragma omp for schedule(dynamic, 1)
-    for (int64_t lane = 0; lane < b.R; lane++) run_move(b, lane, s);
+    for (int64_t lane = 0; lane < b.R; lane++) run_lane(b, lane, s);
   }
-  int64_t n = 0;
-  for (int64_t lane = 0; lane < b.R; lane++) n += b.ended[lane];
-  return n;
 }
 
 // Fill every target value still pending (before a checkpoint: the state then holds no NaN
@@ -592,7 +743,7 @@ void raddqn_resolve(const Batch* bp) {
     for (int64_t lane = 0; lane < b.R; lane++) {
       const float* ARQ = b.ARQ + lane * b.M * S_FIELDS;
       int n = 0;
-      for (int i = 0; i < b.count; i++)
+      for (int i = 0; i < b.count0; i++)
         if (std::isnan(ARQ[i * S_FIELDS + S_QNEXT])) s.rows[n++] = i;
       target_values(b, lane, s.rows.data(), n, s);
     }
