@@ -39,6 +39,7 @@ case_hyper: {case5: {slowness: 1.0}}
 #   run      one job per run
 grouping: case
 device: auto          # auto (CUDA when present), cpu or cuda
+step: auto            # training step: auto (fused where it builds, on a CPU), fused or reference
 threads: 1            # torch threads per training job; --cores 2 then runs two jobs at once
 
 # Figures: where they go.

@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: Configuration of the RadDQN study workflow (config/config.yaml).
 type: object
 additionalProperties: false
-required: [cases_file, results, cases, explorations, syncs, seeds, episodes, grouping, device,
+required: [cases_file, results, cases, explorations, syncs, seeds, episodes, grouping, device, step,
            threads, checkpoint_every, window, table2_cases, dnc, bootstrap, reference,
            paper_tolerance, figures_dir, figure_variant]
 properties:
@@ -35,6 +35,7 @@ properties:
     additionalProperties: {type: object}
   grouping: {enum: [case, variant, run]}
   device: {enum: [auto, cpu, cuda]}
+  step: {enum: [auto, fused, reference]}
   threads: {type: integer, minimum: 1}
   checkpoint_every: {type: integer, minimum: 1}
   window: {type: integer, minimum: 1}

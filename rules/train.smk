@@ -28,9 +28,10 @@ rule train:
         cases=config["cases_file"],
         episodes=config["episodes"],
         device=config["device"],
+        step=config["step"],
         checkpoint_every=config["checkpoint_every"],
     shell:
         "raddqn train-batch --run {params.runs} --out {params.root} "
         "--episodes {params.episodes} {params.sets} --cases {params.cases} "
-        "--device {params.device} --threads {threads} "
+        "--device {params.device} --step {params.step} --threads {threads} "
         "--checkpoint-every {params.checkpoint_every} --quiet > {log} 2>&1"

@@ -105,7 +105,8 @@ template <int... R>
 constexpr auto tiles(std::integer_sequence<int, R...>) {
   return std::array<TileFn, sizeof...(R)>{tile<R + 1>...};
 }
-constexpr auto TILES = tiles(std::make_integer_sequence<int, MR>{});  // TILES[r - 1]: r rows
+// TILES[r - 1]: a tile of r rows, up to MR + 1 (a last row joins the block before it)
+constexpr auto TILES = tiles(std::make_integer_sequence<int, MR + 1>{});
 
 // C (m x n, ldc) = A (m x k, strides ars, acs) B (k x n, ldb). Each C element sums its k terms
 // in order p = 0, 1, ..., whatever m and the tiling. `pack` holds k x NB floats.
@@ -123,8 +124,8 @@ void gemm(int m, int n, int k, const float* A, long ars, long acs, const float* 
     }
     for (int p0 = 0; p0 < k; p0 += KC) {
       const int kc = std::min(KC, k - p0);
-      for (int i0 = 0; i0 < m; i0 += MR) {
-        const int r = std::min(MR, m - i0);
+      for (int i0 = 0, r; i0 < m; i0 += r) {
+        r = m - i0 == MR + 1 ? MR + 1 : std::min(MR, m - i0);
         TILES[r - 1](kc, A + i0 * ars + p0 * acs, ars, acs, Bj + p0 * ldbj, ldbj,
                      C + i0 * ldc + j0, ldc, p0 > 0, cols);
       }
@@ -248,7 +249,7 @@ struct Pass {
 // minibatch, kept for the backward pass) and the target pass are separate.
 struct Scratch {
   Pass on, tg;
-  std::vector<float> dq, dz2, dz1, w2t, w3t, pack, g[6];
+  std::vector<float> dq, dz2, dz1, dz1t, dz2t, w3t, pack, g[6];
   std::vector<int> idx, rows;
   void fit(const Batch& b) {
     const long rmax = std::max<long>(b.B + 1, ROWS);
@@ -260,8 +261,8 @@ struct Scratch {
       grow(f->q, rmax * NA);
     }
     grow(dq, rmax * NA);
-    grow(dz2, rmax * b.H2); grow(dz1, rmax * b.H1);
-    grow(w2t, b.H1 * b.H2); grow(w3t, b.H2 * NA);
+    grow(dz2, rmax * b.H2); grow(dz1, rmax * b.H1); grow(dz1t, rmax * b.H1);
+    grow(dz2t, b.H1 * b.H2); grow(w3t, b.H2 * NA);
     grow(pack, std::max<long>({b.D, b.H1, b.H2, rmax}) * NB);
     for (int t = 0; t < 6; t++) {
       if ((int64_t)g[t].size() != b.psize[t]) g[t].assign(b.psize[t], 0.f);  // padding stays 0
@@ -527,7 +528,6 @@ bool run_move(const Batch& b, const Tick& tk, int64_t lane, Scratch& s, Clock& c
     }
     auto update = [&](int t) { adam(P[t], s.g[t].data(), m1[t], m2[t], b.psize[t]); };
     transpose(net.W3, H2, NA, s.w3t.data());
-    transpose(net.W2, H1, H2, s.w2t.data());
     gemm(H2, NA, B, h2, 1, H2, dq, NA, s.g[4].data(), NA, pack);
     col_sum(dq, B, NA, s.g[5].data());
     update(5);
@@ -536,8 +536,14 @@ bool run_move(const Batch& b, const Tick& tk, int64_t lane, Scratch& s, Clock& c
     gemm(H1, H2, B, h1, 1, H1, s.dz2.data(), H2, s.g[2].data(), H2, pack);
     col_sum(s.dz2.data(), B, H2, s.g[3].data());
     update(3);
-    gemm(B, H1, H2, s.dz2.data(), H2, 1, s.w2t.data(), H1, s.dz1.data(), H1, pack);
-    for (int i = 0; i < B * H1; i++) if (!(z1[i] > 0.f)) s.dz1[i] *= slope;
+    // dz1 = dz2 W2^T, computed as its transpose W2 dz2^T (a small transpose, not W2's)
+    transpose(s.dz2.data(), B, H2, s.dz2t.data());
+    gemm(H1, B, H2, net.W2, H2, 1, s.dz2t.data(), B, s.dz1t.data(), B, pack);
+    for (int i = 0; i < B; i++)
+      for (int j = 0; j < H1; j++) {
+        const float d = s.dz1t[j * B + i];
+        s.dz1[i * H1 + j] = z1[i * H1 + j] > 0.f ? d : d * slope;
+      }
     gemm(D, H1, B, x, 1, D, s.dz1.data(), H1, s.g[0].data(), H1, pack);
     col_sum(s.dz1.data(), B, H1, s.g[1].data());
     update(1);
