@@ -134,8 +134,9 @@ def test_progress_notes_follow_training_and_vanish_when_complete(tmp_path, capsy
                          int(tr.ep[0])))
 
     train_runs([RunSpec("case1", "vanilla", "vanilla", 5)], Hyper(episodes=40), out_dirs=[d],
-               progress=look, note_every=0.0)
-    # noted every tick, so at each look the note is the episode count before that tick
+               progress=look, note_every=0.0, step="reference")
+    # noted every tick (the reference step's tick is one move; the fused step's, the rest of a
+    # chunk), so at each look the note is the episode count before that tick
     assert seen and all(0 <= now - noted <= 1 for noted, now in seen)
     assert seen[-1][0] > seen[0][0]
     assert not (d / rio.PROGRESS).exists() and (d / "run.json").exists()

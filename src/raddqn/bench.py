@@ -40,17 +40,22 @@ from .train import Trainer
 __all__ = ["add_bench_command", "main", "matmul_flops", "peak_gemm_flops"]
 
 
-def peak_gemm_flops(device: str, n: int = 2048, reps: int = 10) -> float:
+def peak_gemm_flops(device: str, n: int = 2048, reps: int = 4, trials: int = 5) -> float:
+    """The fastest of ``trials`` timings of ``reps`` n x n fp32 products (a peak: on a shared
+    machine one timing can be far below it)."""
     a = torch.randn(n, n, device=device)
     b = torch.randn(n, n, device=device)
     for _ in range(2):
         a @ b
-    _sync(device)
-    t = time.perf_counter()
-    for _ in range(reps):
-        a @ b
-    _sync(device)
-    return 2 * n ** 3 * reps / (time.perf_counter() - t)
+    best = 0.0
+    for _ in range(trials):
+        _sync(device)
+        t = time.perf_counter()
+        for _ in range(reps):
+            a @ b
+        _sync(device)
+        best = max(best, 2 * n ** 3 * reps / (time.perf_counter() - t))
+    return best
 
 
 def _sync(device):
@@ -207,7 +212,7 @@ def print_profile(name, specs, h, device, cases_path, step) -> None:
         for k, v in parts.items():
             print(f"  {k:<40}{v / moves * 1e6:>9.1f} us per run-move "
                   f"{v / threads / wall:>7.1%} of wall")
-        print(f"  {'Python (episode ends, streams, rest)':<40}{'':>9} {'':<12}"
+        print(f"  {'Python (random streams, the rest)':<40}{'':>9} {'':<12}"
               f"{max(wall - compiled, 0) / wall:>7.1%} of wall", flush=True)
         return
     prof.__exit__(None, None, None)

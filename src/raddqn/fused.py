@@ -53,7 +53,7 @@ FLAGS = ("-O3", "-march=native", "-mprefer-vector-width=512", "-fopenmp", "-fno-
 SOURCE = "fused_step.cpp"
 #: the phases of a fused move, as timed with ``FusedTrainer(profile=True)``
 PHASES = ("online forward (act + minibatch)", "act, move, remember", "target values (lazy)",
-          "backward + Adam", "target update (copy + whole memory)", "episode ends")
+          "backward", "Adam", "target update (copy + whole memory)", "episode ends")
 _lib: ctypes.CDLL | None = None
 _problem: str | None = None
 _said: set[str] = set()

@@ -57,16 +57,16 @@ typedef float vf __attribute__((vector_size(VW * 4)));
 inline vf vload(const float* p) { vf x; std::memcpy(&x, p, sizeof x); return x; }
 inline void vstore(float* p, vf x) { std::memcpy(p, &x, sizeof x); }
 
-// One tile: C[0:R, 0:NB] (+)= A[0:R, 0:kc] B[0:kc, 0:NB]; A(i, p) = A[i * ars + p * acs];
-// B row-major (ldb), NB columns readable; only `cols` columns of C are written.
-template <int R>
+// One tile: C[0:R, 0:W*VW] (+)= A[0:R, 0:kc] B[0:kc, 0:W*VW]; A(i, p) = A[i * ars + p * acs];
+// B row-major (ldb), W vectors readable; only `cols` columns of C are written.
+template <int R, int W>
 void tile(int kc, const float* A, long ars, long acs, const float* B, long ldb, float* C,
           long ldc, bool acc, int cols) {
-  vf c[R][NV];
+  vf c[R][W];
   for (int i = 0; i < R; i++)
-    for (int j = 0; j < NV; j++) {
+    for (int j = 0; j < W; j++) {
       if (acc) {
-        if (cols == NB) {
+        if (cols == W * VW) {
           c[i][j] = vload(C + i * ldc + j * VW);
         } else {
           float t[VW] = {};
@@ -79,16 +79,16 @@ void tile(int kc, const float* A, long ars, long acs, const float* B, long ldb, 
       }
     }
   for (int p = 0; p < kc; p++) {
-    vf b[NV];
-    for (int j = 0; j < NV; j++) b[j] = vload(B + p * ldb + j * VW);
+    vf b[W];
+    for (int j = 0; j < W; j++) b[j] = vload(B + p * ldb + j * VW);
     for (int i = 0; i < R; i++) {
       const float a = A[i * ars + p * acs];
-      for (int j = 0; j < NV; j++) c[i][j] += a * b[j];
+      for (int j = 0; j < W; j++) c[i][j] += a * b[j];
     }
   }
   for (int i = 0; i < R; i++)
-    for (int j = 0; j < NV; j++) {
-      if (cols == NB) {
+    for (int j = 0; j < W; j++) {
+      if (cols == W * VW) {
         vstore(C + i * ldc + j * VW, c[i][j]);
       } else {
         float t[VW];
@@ -101,12 +101,18 @@ void tile(int kc, const float* A, long ars, long acs, const float* B, long ldb, 
 
 using TileFn = void (*)(int, const float*, long, long, const float*, long, float*, long, bool,
                         int);
-template <int... R>
+template <int W, int... R>
 constexpr auto tiles(std::integer_sequence<int, R...>) {
-  return std::array<TileFn, sizeof...(R)>{tile<R + 1>...};
+  return std::array<TileFn, sizeof...(R)>{tile<R + 1, W>...};
 }
-// TILES[r - 1]: a tile of r rows, up to MR + 1 (a last row joins the block before it)
-constexpr auto TILES = tiles(std::make_integer_sequence<int, MR + 1>{});
+// TILES[w - 1][r - 1]: a tile of r rows (up to MR + 1: a last row joins the block before it)
+// and w vectors (a narrow last column block takes fewer)
+template <int... W>
+constexpr auto tile_table(std::integer_sequence<int, W...>) {
+  return std::array<std::array<TileFn, MR + 1>, sizeof...(W)>{
+      tiles<W + 1>(std::make_integer_sequence<int, MR + 1>{})...};
+}
+constexpr auto TILES = tile_table(std::make_integer_sequence<int, NV>{});
 
 // C (m x n, ldc) = A (m x k, strides ars, acs) B (k x n, ldb). Each C element sums its k terms
 // in order p = 0, 1, ..., whatever m and the tiling. `pack` holds k x NB floats.
@@ -122,11 +128,12 @@ void gemm(int m, int n, int k, const float* A, long ars, long acs, const float* 
       Bj = pack;
       ldbj = NB;
     }
+    const int w = (cols + VW - 1) / VW;  // vectors this column block needs
     for (int p0 = 0; p0 < k; p0 += KC) {
       const int kc = std::min(KC, k - p0);
       for (int i0 = 0, r; i0 < m; i0 += r) {
         r = m - i0 == MR + 1 ? MR + 1 : std::min(MR, m - i0);
-        TILES[r - 1](kc, A + i0 * ars + p0 * acs, ars, acs, Bj + p0 * ldbj, ldbj,
+        TILES[w - 1][r - 1](kc, A + i0 * ars + p0 * acs, ars, acs, Bj + p0 * ldbj, ldbj,
                      C + i0 * ldc + j0, ldc, p0 > 0, cols);
       }
     }
@@ -222,7 +229,7 @@ namespace {
 enum Slot { S_ACTION = 0, S_REWARD = 1, S_DISCOUNT = 2, S_QNEXT = 3, S_FIELDS = 4 };
 
 // The phases of a move, timed when Batch.prof is set (raddqn.fused.PHASES, same order).
-enum Phase { T_FORWARD, T_ACT, T_TARGET, T_LEARN, T_SYNC, T_EPISODE, N_PHASES };
+enum Phase { T_FORWARD, T_ACT, T_TARGET, T_BACKWARD, T_ADAM, T_SYNC, T_EPISODE, N_PHASES };
 
 struct Clock {
   double* out;
@@ -516,7 +523,7 @@ bool run_move(const Batch& b, const Tick& tk, int64_t lane, Scratch& s, Clock& c
     const float* z2 = f.z2.data() + H2;
     const float* x = f.x.data() + D;
     float* pack = s.pack.data();
-    // Adam on each bias as soon as its gradient is known, on the weights at the end
+    // the gradient (section II-B-4's network, by hand as raddqn.qnet.mse_grad), then Adam
     const Adam adam(b, tk.step);
     float* P[6];
     float* m1[6];
@@ -530,12 +537,10 @@ bool run_move(const Batch& b, const Tick& tk, int64_t lane, Scratch& s, Clock& c
     transpose(net.W3, H2, NA, s.w3t.data());
     gemm(H2, NA, B, h2, 1, H2, dq, NA, s.g[4].data(), NA, pack);
     col_sum(dq, B, NA, s.g[5].data());
-    update(5);
     gemm(B, H2, NA, dq, NA, 1, s.w3t.data(), H2, s.dz2.data(), H2, pack);
     for (int i = 0; i < B * H2; i++) if (!(z2[i] > 0.f)) s.dz2[i] *= slope;
     gemm(H1, H2, B, h1, 1, H1, s.dz2.data(), H2, s.g[2].data(), H2, pack);
     col_sum(s.dz2.data(), B, H2, s.g[3].data());
-    update(3);
     // dz1 = dz2 W2^T, computed as its transpose W2 dz2^T (a small transpose, not W2's)
     transpose(s.dz2.data(), B, H2, s.dz2t.data());
     gemm(H1, B, H2, net.W2, H2, 1, s.dz2t.data(), B, s.dz1t.data(), B, pack);
@@ -546,9 +551,9 @@ bool run_move(const Batch& b, const Tick& tk, int64_t lane, Scratch& s, Clock& c
       }
     gemm(D, H1, B, x, 1, D, s.dz1.data(), H1, s.g[0].data(), H1, pack);
     col_sum(s.dz1.data(), B, H1, s.g[1].data());
-    update(1);
-    for (int t = 0; t < 6; t += 2) update(t);  // the weights, once all their uses are done
-    clock.lap(T_LEARN);
+    clock.lap(T_BACKWARD);
+    for (int t = 0; t < 6; t++) update(t);  // every parameter, once every use is done
+    clock.lap(T_ADAM);
 
     // 4. sync (Algorithm 2's per-move half, raddqn.sync.sync_now), after every learning step
     const int64_t un = b.unsynced[lane];
