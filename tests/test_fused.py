@@ -173,3 +173,14 @@ def test_learning_outcomes_agree_on_a_small_grid():
     assert abs(fus.mean() - ref.mean()) < 0.05
     assert np.abs(fus - ref).max() < 0.3
     assert abs(fus_reach - ref_reach) <= 2
+
+
+def test_a_batch_may_mix_floor_shapes():
+    """Two sources (input 400) and three (input 500) in one call: each trains as it would
+    alone."""
+    specs = [RunSpec("case3", "restricted", "vanilla", 1), RunSpec("case1", "partial", "improvised", 2)]
+    h = Hyper(episodes=15)
+    mixed = train_runs(specs, h, step="fused")
+    for spec, got in zip(specs, mixed, strict=True):
+        assert got.spec == spec and got.case.id == spec.case
+        _same(got, train_runs([spec], h, step="fused")[0])

@@ -52,8 +52,9 @@ def train_runs(
     With ``out_dirs`` (one directory per spec) each run's files are written there as soon as
     it finishes (see :mod:`raddqn.results`), and every run is checkpointed at the first chunk
     boundary after each ``checkpoint_every`` episodes of the slowest run in the batch; a run
-    whose directory holds a matching checkpoint resumes from it. Runs resumed from different
-    ticks train in separate batches, which changes no run's numbers. Every ``note_every``
+    whose directory holds a matching checkpoint resumes from it. Runs of different floor shapes
+    (grid size, source count), and runs resumed from different ticks, train in separate
+    batches one after another, which changes no run's numbers. Every ``note_every``
     seconds each unfinished run's episode count goes to its ``progress.json``.
 
     ``step`` picks the trainer (:func:`raddqn.fused.resolve_step`): the compiled fused step,
@@ -72,12 +73,17 @@ def train_runs(
             st = rio.load_checkpoint(d)
             if st is not None and st.get("identity") == ident[i]:
                 states[i] = st
-    groups: dict[int, list[int]] = {}
+    # one trainer per floor shape (its tensors have one input size) and resume tick; a run's
+    # numbers do not depend on its batch, so the split changes none of them, and with the
+    # fused step a batch costs the sum of its runs' moves whatever their mix
+    groups: dict[tuple[int, int, int], list[int]] = {}
     for i, st in enumerate(states):
-        groups.setdefault(-1 if st is None else int(st["scalars"][0]), []).append(i)
+        key = (-1 if st is None else int(st["scalars"][0]), cases[i].grid_size,
+               cases[i].n_sources)
+        groups.setdefault(key, []).append(i)
 
     out: dict[int, RunResult] = {}
-    for _tick, members in sorted(groups.items()):
+    for _key, members in sorted(groups.items()):
         t0 = time.perf_counter()
         tr = trainer_class([RunSpec(cases[i], specs[i].exploration, specs[i].sync, specs[i].seed)
                       for i in members], h, device=device)
