@@ -1,11 +1,11 @@
 """The fused training step: :class:`FusedTrainer`, the :class:`raddqn.train.Trainer` whose tick
 is one call into compiled code (``csrc/fused_step.cpp``).
 
-The reference tick is some 260 small tensor operations over all runs; the fused one does each
-run's whole move (act, step, remember, learn, sync) on one thread while that run's weights are
-hot in its core's cache, with no per-operation dispatch. The rest stays in Python and shared
-with the reference: the random streams (drawn in the same chunks from the same generators),
-episode ends, the win history, epsilon and Algorithm 2's gates, checkpoints and results.
+The reference tick is some 260 small tensor operations over all runs; the fused one trains each
+run through the rest of a chunk of moves (act, step, remember, learn, sync, episode ends) on
+one thread while that run's weights are hot in its core's cache, with no per-operation
+dispatch. The rest stays in Python and shared with the reference: the random streams (drawn in
+the same chunks from the same generators), retiring finished runs, checkpoints and results.
 
 Same rules, other rounding: the products sum in another order than PyTorch's kernels, so a
 fused run and a reference run of one seed agree move for move only until a near tie of Q

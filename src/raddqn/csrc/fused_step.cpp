@@ -1,10 +1,10 @@
 // raddqn's fused training step: one lockstep tick of R runs, each run's whole move (act,
 // step the floor, remember, learn, sync) done by one thread while that run's weights are hot
 // in its core's cache. The Python reference is raddqn.train.Trainer.tick; this file restates
-// it move for move (paper Algorithm 1 in `act`, eq. 1 and section II-B-4 in `learn`, Algorithm
-// 2's per-move half in `sync_due`), and raddqn.fused loads it through ctypes. Episode ends,
-// the win history, epsilon and Algorithm 2's gates stay in Python (raddqn.train), once per
-// finished episode.
+// it move for move in `run_move` (paper Algorithm 1, eq. 1 and section II-B-4, Algorithm 2's
+// per-move half) and the episode ends in `end_episode` (raddqn.history, both algorithms'
+// gates, epsilon); raddqn.fused loads it through ctypes. Python draws the random streams and
+// retires finished runs between calls.
 //
 // Guarantees (tested in tests/test_fused.py):
 // - a run's numbers depend only on its own state: every run is computed by one thread with
@@ -220,7 +220,6 @@ struct Batch {
 };
 
 int64_t raddqn_batch_size() { return sizeof(Batch); }
-int64_t raddqn_vector_width() { return VW; }
 
 }  // extern "C"
 
@@ -286,27 +285,24 @@ Net net_of(float* const* P, int64_t lane, const Batch& b) {
 
 inline float leaky(float z, float slope) { return z > 0.f ? z : z * slope; }
 
+// One layer of m rows: z = x W + b (x rows of `in` floats), and h = LeakyReLU(z) when h is set.
+void layer(int m, int in, int out, const float* x, const float* W, const float* bias, float* z,
+           float* h, float slope, float* pack) {
+  gemm(m, out, in, x, in, 1, W, out, z, out, pack);
+  for (int i = 0; i < m; i++)
+    for (int j = 0; j < out; j++) {
+      float& zi = z[i * out + j];
+      zi += bias[j];
+      if (h) h[i * out + j] = leaky(zi, slope);
+    }
+}
+
 // Q values of the m rows of f.x (row i at f.x + i * D) into f.q, pre-activations kept.
 void forward(const Net& n, const Batch& b, int m, Pass& f, float* pack) {
   const float slope = (float)b.slope;
-  const int H1 = b.H1, H2 = b.H2;
-  gemm(m, H1, b.D, f.x.data(), b.D, 1, n.W1, H1, f.z1.data(), H1, pack);
-  for (int i = 0; i < m; i++)
-    for (int j = 0; j < H1; j++) {
-      float& z = f.z1[i * H1 + j];
-      z += n.b1[j];
-      f.h1[i * H1 + j] = leaky(z, slope);
-    }
-  gemm(m, H2, H1, f.h1.data(), H1, 1, n.W2, H2, f.z2.data(), H2, pack);
-  for (int i = 0; i < m; i++)
-    for (int j = 0; j < H2; j++) {
-      float& z = f.z2[i * H2 + j];
-      z += n.b2[j];
-      f.h2[i * H2 + j] = leaky(z, slope);
-    }
-  gemm(m, NA, H2, f.h2.data(), H2, 1, n.W3, NA, f.q.data(), NA, pack);
-  for (int i = 0; i < m; i++)
-    for (int a = 0; a < NA; a++) f.q[i * NA + a] += n.b3[a];
+  layer(m, b.D, b.H1, f.x.data(), n.W1, n.b1, f.z1.data(), f.h1.data(), slope, pack);
+  layer(m, b.H1, b.H2, f.h1.data(), n.W2, n.b2, f.z2.data(), f.h2.data(), slope, pack);
+  layer(m, b.H2, NA, f.h2.data(), n.W3, n.b3, f.q.data(), nullptr, slope, pack);
 }
 
 // max_a' Q(row, a') as torch's amax: NaN if any value is NaN.
