@@ -6,6 +6,8 @@
 #   snakemake --cores 2 results/table2.md          one target and only what it needs
 #   snakemake --cores 2 paper_figures/fig3_two_sources.png   one figure, only its cases
 #   snakemake --report results/report.html         the report, after `all`
+#   snakemake --cores 2 --profile profiles/published all   every figure and table from the
+#                                                  committed bundle paper_figures/data, no training
 #
 # Stages, one file each under rules/: ground_truth, train, aggregate, tables, figures, check.
 # Every option lives in config/config.yaml, validated by config/schema.yaml before any job.
@@ -34,4 +36,5 @@ rule all:
     input:
         ALL_TARGETS,
         expand(f"{FIGURES_DIR}/{{name}}.png", name=FIGURES),
+        expand(f"{FIGURES_DIR}/source_data/{{name}}.csv.gz", name=FIGURES),
     default_target: True

@@ -45,5 +45,11 @@ threads: 1            # torch threads per training job; --cores 2 then runs two 
 # Figures: where they go.
 figures_dir: paper_figures
 
+# The published bundle (profiles/published sets paper_figures/data): when set, the figures,
+# both Table II tables, the paper comparison and the report read the study's committed results
+# from it instead of results/runs/, so that nothing is trained; tables then go to
+# FIGURES_DIR/tables/. null: train (the main job).
+published: null
+
 # The tolerance check against committed reference values (see profiles/quick).
 reference: config/reference/quick.csv

@@ -4,7 +4,7 @@ type: object
 additionalProperties: false
 required: [cases_file, results, cases, explorations, syncs, seeds, episodes, grouping, device, step,
            threads, checkpoint_every, window, table2_cases, dnc, bootstrap, reference,
-           paper_tolerance, figures_dir, figure_variant]
+           paper_tolerance, figures_dir, figure_variant, published]
 properties:
   cases_file: {type: string, minLength: 1, description: the scenario catalogue}
   results: {type: string, minLength: 1, description: root of the workflow's outputs}
@@ -61,6 +61,10 @@ properties:
       seed: {type: integer, minimum: 0}
   reference: {type: string}
   figures_dir: {type: string, minLength: 1}
+  published:
+    type: [string, "null"]
+    minLength: 1
+    description: the published bundle to draw from instead of training (profiles/published)
   figure_variant:
     enum: [best, vanilla-vanilla, vanilla-improvised, restricted-vanilla, restricted-improvised,
            partial-vanilla, partial-improvised]

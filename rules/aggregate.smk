@@ -36,8 +36,8 @@ rule summarize_case:
 
 rule summarize:
     input:
-        runs=expand(f"{ROOT}/summary/{{case}}/runs.csv", case=CASES),
-        episodes=expand(f"{ROOT}/summary/{{case}}/episodes.csv.gz", case=CASES),
+        runs=[case_summary(c) for c in CASES],
+        episodes=[case_episodes(c) for c in CASES],
     output:
         runs=report(f"{ROOT}/summary/runs.csv", caption="../report/runs.rst",
                     category="Tables"),

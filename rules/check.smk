@@ -22,7 +22,7 @@ rule check:
 
 rule paper_check:
     input:
-        table=f"{ROOT}/table2.csv",
+        table=f"{TABLES}/table2.csv",
         paper="config/paper/table2.csv",
     log:
         f"{ROOT}/logs/check/paper_check.log",

@@ -14,6 +14,7 @@ import yaml
 from snakemake.utils import validate
 
 try:
+    from raddqn.bundle import BundleError, verify as verify_bundle
     from raddqn.cases import get_case
     from raddqn.hyper import Hyper
     from raddqn.study import workflow_defaults
@@ -169,6 +170,48 @@ for _c in CASES:
                           "to train the new layout")
 
 
+# -- the published bundle (config `published`, profiles/published) ------------------------
+# When set, the figures, tables, paper comparison and report read the committed results from
+# the bundle (raddqn.bundle), checked against its manifest here, and nothing is trained.
+PUBLISHED = (config.get("published") or "").rstrip("/") or None
+FIGURES_DIR = config["figures_dir"].rstrip("/")
+if PUBLISHED:
+    try:
+        _prov = verify_bundle(PUBLISHED)["provenance"]
+    except BundleError as e:
+        _config_error("published", str(e))
+    for _c in CASES:
+        if _c not in _prov["cases"]:
+            _config_error("cases", f"case {_c!r} is not in the bundle {PUBLISHED} (it holds "
+                          f"{', '.join(_prov['cases'])})")
+    for _key, _want in (("seeds", sorted(SEEDS)), ("episodes", [config["episodes"]])):
+        if sorted(_prov[_key]) != _want:
+            _config_error(_key, f"{_want} is not what the bundle {PUBLISHED} was trained with "
+                          f"({sorted(_prov[_key])})")
+#: where the figures and tables read the study's results: the bundle, or this workflow's runs
+DATA = PUBLISHED or ROOT
+#: where Table II and the paper comparison go: beside the figures when drawn from the bundle
+TABLES = f"{FIGURES_DIR}/tables" if PUBLISHED else ROOT
+
+
+def case_summary(case):
+    """A case's per-run summary (runs.csv) that the tables and figures read."""
+    return f"{DATA}/summary/{case}/runs.csv"
+
+
+def case_episodes(case):
+    """A case's per-episode summary: the bundle's .csv.xz or the workflow's .csv.gz."""
+    return f"{DATA}/summary/{case}/episodes.csv.{'xz' if PUBLISHED else 'gz'}"
+
+
+def case_ground_truth(case):
+    return f"{DATA}/ground_truth/{case}.json"
+
+
+def case_visits(case):
+    return [f"{DATA}/runs/{case}/{v}/seed{s}/visits.npz" for v in VARIANTS for s in SEEDS]
+
+
 def run_dir(case, variant, seed):
     return f"{ROOT}/runs/{case}/{variant}/seed{seed}"
 
@@ -194,10 +237,10 @@ def set_flags(case):
 
 
 ALL_TARGETS = [
-    *[p for c in CASES for p in case_runs(c, ["run.json"])],
+    *([] if PUBLISHED else [p for c in CASES for p in case_runs(c, ["run.json"])]),
     f"{ROOT}/summary/runs.csv",
-    f"{ROOT}/table2.md",
-    f"{ROOT}/paper_comparison.md",
+    f"{TABLES}/table2.md",
+    f"{TABLES}/paper_comparison.md",
     f"{ROOT}/report/fidelity.csv",
     f"{ROOT}/report/config.yaml",
 ]
@@ -232,7 +275,6 @@ def train_minutes(wc, attempt):
 # -- figures (rules/figures.smk) -----------------------------------------------------------
 from raddqn.figures import FIGURES as _FIGURE_TABLE, caption as _caption
 
-FIGURES_DIR = config["figures_dir"].rstrip("/")
 # figure -> the cases it shows
 FIGURE_CASES = {name: cases for name, (cases, _draw) in _FIGURE_TABLE.items()}
 # the figures the configured grid can draw (all of them with the default config)
@@ -241,10 +283,8 @@ FIGURES = [n for n, cs in FIGURE_CASES.items() if all(c in CASES for c in cs)]
 
 def figure_inputs(wc):
     cs = FIGURE_CASES[wc.name]
-    return ([f"{ROOT}/summary/{c}/runs.csv" for c in cs]
-            + [f"{ROOT}/summary/{c}/episodes.csv.gz" for c in cs]
-            + [f"{ROOT}/ground_truth/{c}.json" for c in cs]
-            + [p for c in cs for p in case_runs(c, ["visits.npz"])])
+    return ([case_summary(c) for c in cs] + [case_episodes(c) for c in cs]
+            + [case_ground_truth(c) for c in cs] + [p for c in cs for p in case_visits(c)])
 
 
 def figure_caption(wc):

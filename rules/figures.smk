@@ -1,12 +1,15 @@
-# Figures: every paper figure (and two it lacked) as its own target, FIGURES_DIR/{name}.png.
-# A figure depends only on the cases it shows, so one target trains only those runs.
+# Figures: every paper figure (and two it lacked) as its own target, FIGURES_DIR/{name}.png,
+# with its source data (every plotted value, one tidy table) in FIGURES_DIR/source_data/.
+# A figure depends only on the cases it shows, so one target trains only those runs (or, with
+# the published bundle, reads only those cases' files).
 
 rule figure:
     input:
         figure_inputs,
     output:
-        report(f"{FIGURES_DIR}/{{name}}.png", caption="../report/figure.rst",
-               category="Figures", labels={"figure": "{name}"}),
+        png=report(f"{FIGURES_DIR}/{{name}}.png", caption="../report/figure.rst",
+                   category="Figures", labels={"figure": "{name}"}),
+        data=f"{FIGURES_DIR}/source_data/{{name}}.csv.gz",
     log:
         f"{ROOT}/logs/figures/{{name}}.log",
     wildcard_constraints:
@@ -21,10 +24,11 @@ rule figure:
     params:
         caption=figure_caption,
         cases=config["cases_file"],
-        results=ROOT,
+        results=DATA,
         window=config["window"],
         variant=config["figure_variant"],
     shell:
-        "raddqn figure {wildcards.name} --results {params.results} --out {output} "
+        "raddqn figure {wildcards.name} --results {params.results} --out {output.png} "
+        "--data {output.data} "
         "--window {params.window} --variant {params.variant} "
         "--cases {params.cases} > {log} 2>&1"

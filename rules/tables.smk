@@ -1,18 +1,19 @@
 # Tables: Table II with statistics over seeds, the paper comparison, the fidelity table and the
-# effective configuration (both for the report).
+# effective configuration (both for the report). Table II and the comparison go to TABLES: the
+# results root, or FIGURES_DIR/tables when drawn from the published bundle.
 
 
 rule table2:
     input:
-        runs=expand(f"{ROOT}/summary/{{case}}/runs.csv", case=TABLE_CASES),
+        runs=[case_summary(c) for c in TABLE_CASES],
     output:
-        md=report(f"{ROOT}/table2.md", caption="../report/table2.rst", category="Tables"),
-        csv=f"{ROOT}/table2.csv",
-        tex=f"{ROOT}/table2.tex",
-        greedy_md=report(f"{ROOT}/table2_greedy.md", caption="../report/table2_greedy.rst",
+        md=report(f"{TABLES}/table2.md", caption="../report/table2.rst", category="Tables"),
+        csv=f"{TABLES}/table2.csv",
+        tex=f"{TABLES}/table2.tex",
+        greedy_md=report(f"{TABLES}/table2_greedy.md", caption="../report/table2_greedy.rst",
                          category="Tables"),
-        greedy_csv=f"{ROOT}/table2_greedy.csv",
-        greedy_tex=f"{ROOT}/table2_greedy.tex",
+        greedy_csv=f"{TABLES}/table2_greedy.csv",
+        greedy_tex=f"{TABLES}/table2_greedy.tex",
     log:
         f"{ROOT}/logs/tables/table2.log",
     threads: 1
@@ -38,11 +39,11 @@ rule paper_comparison:
     input:
         runs=f"{ROOT}/summary/runs.csv",
         episodes=f"{ROOT}/summary/episodes.csv.gz",
-        table=f"{ROOT}/table2.csv",
+        table=f"{TABLES}/table2.csv",
         paper="config/paper/table2.csv",
-        ground_truth=expand(f"{ROOT}/ground_truth/{{case}}.json", case=CASES),
+        ground_truth=[case_ground_truth(c) for c in CASES],
     output:
-        report(f"{ROOT}/paper_comparison.md", caption="../report/paper_comparison.rst",
+        report(f"{TABLES}/paper_comparison.md", caption="../report/paper_comparison.rst",
                category="Paper comparison"),
     log:
         f"{ROOT}/logs/tables/paper_comparison.log",

@@ -1,6 +1,6 @@
 """The study commands of ``raddqn`` (the workflow's aggregation, tables and checks stages):
 ``summarize``, ``concat``, ``table2``, ``compare``, ``check`` and ``paper-check``, and
-``progress`` (where a long training study stands) and ``regreedy`` (greedy.json again from
+``bundle`` (the published results as data), ``progress`` (where a long training study stands) and ``regreedy`` (greedy.json again from
 a finished run's saved network).
 
 Like the rest of the command line, bad input is one line on stderr and exit code 2; ``check``
@@ -18,6 +18,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from .bundle import BundleError, make_bundle, verify
 from .cases import get_case
 from .check import check_table, format_check, load_reference, write_reference
 from .cli_common import UsageError, add_cases_flag, positive_int, probability
@@ -36,6 +37,7 @@ from .study import (
     DNC_LAST_EPISODES,
     DNC_MIN_WIN_RATE,
     FIGURE_VARIANT,
+    PAPER_CASES,
     PAPER_TOLERANCE,
     TABLE2_CASES,
     WINDOW,
@@ -199,11 +201,45 @@ def cmd_figure(args) -> int:
     if out.is_dir() or (out.parent.exists() and not out.parent.is_dir()):
         raise UsageError(f"--out {args.out}: expected a PNG file path, got "
                          f"{'a directory' if out.is_dir() else 'a path under a file'}")
+    if args.data and not args.data.endswith((".csv", ".csv.gz")):
+        raise UsageError(f"--data {args.data}: expected a .csv or .csv.gz file path")
     try:
-        draw(args.name, Results(args.results, args.cases, args.window, args.variant), args.out)
+        draw(args.name, Results(args.results, args.cases, args.window, args.variant), args.out,
+             args.data)
     except FileNotFoundError as e:
         raise UsageError(f"figure {args.name}: missing input {e.filename}") from None
     return 0
+
+
+def cmd_bundle(args) -> int:
+    try:
+        if args.verify:
+            m = verify(args.verify)
+            p = m["provenance"]
+            print(f"{args.verify}: {len(m['files'])} files match the manifest ({p['runs']} runs "
+                  f"of cases {', '.join(p['cases'])}, training commit {p['training_commit']})")
+            return 0
+        if not args.out:
+            raise UsageError("bundle: --out DIR is required (or --verify DIR)")
+        cases = args.case or _summarized_cases(Path(args.results))
+        if not cases:
+            raise UsageError(f"bundle: no case summaries under {args.results}/summary/ "
+                             "(run the workflow first)")
+        m = make_bundle(args.results, args.out, cases, commit=args.commit,
+                        machine=args.machine, wall_time_s=args.wall_time,
+                        command=args.command)
+    except BundleError as e:
+        raise UsageError(str(e)) from None
+    total = sum(f["bytes"] for f in m["files"])
+    print(f"{args.out}: {len(m['files'])} files, {total / 2**20:.1f} MiB, "
+          f"{m['provenance']['runs']} runs of cases {', '.join(cases)}")
+    return 0
+
+
+def _summarized_cases(results: Path) -> list[str]:
+    """The cases with a summary under ``results``, the paper's first, in its order."""
+    have = {p.parent.name for p in results.glob("summary/*/runs.csv")}
+    return [c for c in PAPER_CASES if c in have] + sorted(have - set(PAPER_CASES))
 
 
 def progress_table(rows, now: float) -> str:
@@ -332,14 +368,40 @@ def add_study_commands(sub) -> None:
 
     p = sub.add_parser("figure", help="draw one paper figure from the workflow's outputs")
     p.add_argument("name", help="figure name, e.g. fig3_two_sources (see raddqn.figures)")
-    p.add_argument("--results", default="results", help="the workflow's output root")
+    p.add_argument("--results", default="results",
+                   help="the workflow's output root, or the published bundle paper_figures/data")
     p.add_argument("--out", required=True, metavar="PNG")
+    p.add_argument("--data", metavar="CSV",
+                   help="also write the figure's source data here: every plotted value, one "
+                   "tidy table (.csv, or .csv.gz; see raddqn.figure_data)")
     window_flag(p)
     p.add_argument("--variant", default=FIGURE_VARIANT,
                    help="the variant single-variant figures show: best (each case's best "
                    f"non-DNC variant of Table II) or EXPLORATION-SYNC (default {FIGURE_VARIANT})")
     add_cases_flag(p)
     p.set_defaults(func=cmd_figure)
+
+    p = sub.add_parser("bundle", help="copy a trained study's results into the published "
+                       "bundle (paper_figures/data) with a manifest, or verify one",
+                       description="Copy what the figures, Table II, the paper comparison and "
+                       "the report read (ground truths, per-run and per-episode summaries, visit "
+                       "counts) from a results tree into DIR, with manifest.json (sha256 of "
+                       "every file, provenance) and README.md. The published profile "
+                       "(snakemake --profile profiles/published) then redraws everything from "
+                       "DIR without training. Every run must be complete.")
+    p.add_argument("--results", default="results", help="the workflow's output root")
+    p.add_argument("--out", metavar="DIR", help="the bundle to write (replaced as a whole)")
+    p.add_argument("--case", nargs="+", metavar="CASE",
+                   help="the cases to bundle (default: every case summarized under --results)")
+    p.add_argument("--commit", help="the commit that trained the runs (default: this checkout's)")
+    p.add_argument("--machine", help="the machine that trained them (default: this one's CPU)")
+    p.add_argument("--wall-time", type=float, metavar="SECONDS",
+                   help="the training's wall-clock time, for the provenance")
+    p.add_argument("--command", help="the command that trained them, for the provenance")
+    p.add_argument("--verify", metavar="DIR",
+                   help="check DIR's files against its manifest instead (exit 2 naming the first "
+                   "that differs)")
+    p.set_defaults(func=cmd_bundle)
 
     p = sub.add_parser("fidelity", help="the fidelity table (paper, release, ours, option) as "
                        "Markdown (docs/fidelity.md) or CSV (the workflow report)")

@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 
 from .cases import get_case
+from .figure_data import BAND, NAME, SKIP, write_figure_data
 from .hyper import VARIANTS, variant_label
 from .results import atomic_write
 from .reward import RewardConfig, exposure_field, path_exposure, reward_field
@@ -45,8 +46,16 @@ T95 = {1: 12.71, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 
        9: 2.262, 10: 2.228}
 
 
+def episodes_file(summary_dir) -> Path:
+    """A case's per-episode table in ``summary_dir``: the workflow's ``episodes.csv.gz``, or
+    the bundle's ``episodes.csv.xz`` (:mod:`raddqn.bundle`); the first when neither exists."""
+    gz, xz = Path(summary_dir, "episodes.csv.gz"), Path(summary_dir, "episodes.csv.xz")
+    return xz if xz.exists() and not gz.exists() else gz
+
+
 class Results:
-    """Read-only view of a workflow output root (``results/`` or ``results/quick/``)."""
+    """Read-only view of a workflow output root (``results/`` or ``results/quick/``) or of the
+    published bundle (``paper_figures/data/``), which has the same tree."""
 
     def __init__(self, root, cases_file=None, window: int = WINDOW,
                  variant: str = FIGURE_VARIANT):
@@ -89,7 +98,7 @@ class Results:
 
     @cache  # noqa: B019
     def episodes(self, cid) -> pd.DataFrame:
-        return pd.read_csv(self.root / "summary" / cid / "episodes.csv.gz")
+        return pd.read_csv(episodes_file(self.root / "summary" / cid))
 
     def seeds(self, cid) -> list[int]:
         return sorted(self.runs(cid)["seed"].unique())
@@ -130,7 +139,9 @@ def _marks(ax, case, colour="white", strengths=False):
         ax.text(x, y, t, ha="center", va="center", fontsize=11, fontweight="bold", color=colour,
                 bbox={"boxstyle": "round,pad=0.15", "fc": "black", "alpha": 0.5, "lw": 0})
     for s in case.sources:
-        ax.plot(*s.pos, marker="*", ms=13, color="yellow", mec="black", mew=0.8, ls="none")
+        (star,) = ax.plot(*s.pos, marker="*", ms=13, color="yellow", mec="black", mew=0.8,
+                          ls="none")
+        setattr(star, NAME, f"source {s.name} (strength {s.strength:g})")
         if strengths:
             ax.annotate(f"{s.name} ({s.strength:g})", s.pos, xytext=(0, -13),
                         textcoords="offset points", ha="center", fontsize=7, color="black",
@@ -169,7 +180,8 @@ def _exposure(ax, fig, case):
     return _field(ax, fig, case, exposure_field(case), "exposure Σ S$_i$/d$^2$ (a.u.)")
 
 
-def _path(ax, path, outline=False, **kw):
+def _path(ax, path, outline=False, name=None, **kw):
+    """Draw a path of cells; ``name`` names an unlabelled one in the source data."""
     from matplotlib import patheffects
 
     p = np.asarray(path)
@@ -177,7 +189,9 @@ def _path(ax, path, outline=False, **kw):
     if outline:  # a white rim keeps a dark line visible on dark cells
         style["path_effects"] = [patheffects.withStroke(linewidth=style["lw"] + 1.8,
                                                         foreground="white")]
-    ax.plot(p[:, 0], p[:, 1], **style)
+    (line,) = ax.plot(p[:, 0], p[:, 1], **style)
+    if name is not None:
+        setattr(line, NAME, name)
 
 
 def _ground_truth_paths(ax, gt, dijkstra_label="Dijkstra path"):
@@ -197,15 +211,17 @@ def _band(ax, curves: np.ndarray, x=None, label=None, colour=None, lw=1.4, ls="-
     curves = np.atleast_2d(curves)
     x = np.arange(1, curves.shape[1] + 1) if x is None else x
     mean = np.nanmean(curves, 0)
-    ax.plot(x, mean, label=label, color=colour, lw=lw, ls=ls,
-            marker="." if len(x) <= 3 else None)  # a curve of one point stays visible
+    (line,) = ax.plot(x, mean, label=label, color=colour, lw=lw, ls=ls,
+                      marker="." if len(x) <= 3 else None)  # a curve of one point stays visible
     n = curves.shape[0]
     if n > 1:
         half = T95.get(n - 1, 1.96) * np.nanstd(curves, 0, ddof=1) / math.sqrt(n)
         lo, hi = mean - half, mean + half
         if clip is not None:
             lo, hi = np.clip(lo, *clip), np.clip(hi, *clip)
-        ax.fill_between(x, lo, hi, color=colour, alpha=alpha, lw=0)
+        poly = ax.fill_between(x, lo, hi, color=colour, alpha=alpha, lw=0)
+        setattr(line, BAND, (lo, hi))  # the source data: the band on its line's rows
+        setattr(poly, SKIP, True)
 
 
 def _fit_to_lines(ax, pad=0.08):
@@ -391,7 +407,9 @@ def _winsteps(ax, ep, gt, window):
         drawn += 1
         i = np.arange(1, len(w) + 1)
         (line,) = ax.plot(i, moving_average(w, window), lw=1.3, label=f"seed {seed}")
-        ax.plot(i, w, lw=0.4, alpha=0.25, color=line.get_color())  # each winning episode
+        setattr(line, NAME, f"seed {seed}, moving average")
+        (each,) = ax.plot(i, w, lw=0.4, alpha=0.25, color=line.get_color())
+        setattr(each, NAME, f"seed {seed}, each winning episode")
     if not drawn:
         _no_data(ax, "no seed won an episode")
         return
@@ -411,7 +429,8 @@ def fig6(R: Results, cases):
         v, _ = R.representative(cid)
         path = _modal_path(_sel(R.runs(cid), v))
         if path:
-            _path(ax, path, outline=True, lw=2, ms=3, **TRAINED)
+            _path(ax, path, outline=True, lw=2, ms=3, name="most frequent winning greedy path",
+                  **TRAINED)
             for k, i in enumerate(_turns(path)):
                 ax.annotate(chr(65 + k), path[i], xytext=(6, 6), textcoords="offset points",
                             fontsize=10, fontweight="bold", color="white",
@@ -534,10 +553,16 @@ def frechet_fig(R: Results, cases):
                 _no_data(ax, f"{_vname((e, s))} not trained")
                 continue
             for k, col in enumerate(columns):
+                bars, lines = len(ax.patches), len(ax.lines)
                 sns.histplot(sel[col], ax=ax, stat="density", binwidth=0.25, kde=True,
                              color=palette[k % 3] if tied else COLOURS[(e, s)], alpha=0.35,
                              kde_kws={"bw_adjust": 1.5},
                              label=f"to Dijkstra path {k + 1}" if tied else None)
+                to = f"to Dijkstra path {k + 1}" if tied else "to the Dijkstra path"
+                for p in ax.patches[bars:]:
+                    setattr(p, NAME, f"{to}: histogram (density)")
+                for ln in ax.lines[lines:]:
+                    setattr(ln, NAME, f"{to}: KDE (density)")
             ax.set_xlim(0, hi + 0.5)
             ax.set_title(f"{_vname((e, s))}: {len(sel)} episodes")
             ax.set_xlabel("Fréchet distance to "
@@ -609,12 +634,22 @@ def optimality_gap(R: Results, cases):
             if not len(d):
                 continue
             w = d[won]
+            name = _vname(v)
             if len(w):
-                ax.errorbar(i, w.mean(), yerr=w.std(ddof=1) if len(w) > 1 else 0, fmt="o",
-                            color=COLOURS[v], capsize=3)
-            ax.plot(np.full(len(w), i) + 0.15, w, ".", color=COLOURS[v], alpha=0.5, ms=4)
-            ax.plot(np.full(len(d) - len(w), i) + 0.15, d[~won], "x", color=COLOURS[v],
-                    ms=4, label="greedy path misses E" if k == 0 and i == 0 else None)
+                eb = ax.errorbar(i, w.mean(), yerr=w.std(ddof=1) if len(w) > 1 else 0,
+                                 fmt="o", color=COLOURS[v], capsize=3)
+                setattr(eb.lines[0], NAME, f"{name}: mean of the seeds reaching E")
+                for cap in eb.lines[1]:
+                    setattr(cap, SKIP, True)  # the bar's ends, already its lo and hi
+                for bar in eb.lines[2]:
+                    setattr(bar, NAME, f"{name}: ± s.d. of the seeds reaching E")
+            (dots,) = ax.plot(np.full(len(w), i) + 0.15, w, ".", color=COLOURS[v], alpha=0.5,
+                              ms=4)
+            setattr(dots, NAME, f"{name}: seeds whose greedy path reaches E")
+            (crosses,) = ax.plot(np.full(len(d) - len(w), i) + 0.15, d[~won], "x",
+                                 color=COLOURS[v], ms=4,
+                                 label="greedy path misses E" if k == 0 and i == 0 else None)
+            setattr(crosses, NAME, f"{name}: seeds whose greedy path misses E")
             ax.text(i, 0.02, f"{len(w)}/{len(d)}", transform=below, ha="center", fontsize=6)
         ax.axhline(gt["dijkstra"]["discounted_return"], color="black", ls="--", lw=1,
                    label="Dijkstra path")
@@ -662,8 +697,10 @@ def paths_overview(R: Results, cases):
         _exposure(ax, fig, case)
         best, _ = _best_of(R.table(cid))
         _ground_truth_paths(ax, gt, "Dijkstra")
-        for i, p in enumerate(_paths_of(_sel(runs, best))):
+        sel = _sel(runs, best)
+        for i, (p, seed) in enumerate(zip(_paths_of(sel), sel["seed"], strict=True)):
             _path(ax, np.asarray(p) + (i - 2) * 0.04, outline=True, lw=1.1, ms=0,
+                  name=f"greedy path, seed {seed} (drawn offset by {(i - 2) * 0.04:+.2f})",
                   **{**TRAINED, "ls": "-"})
         _marks(ax, case, strengths=True)
         ax.set_title(f"{CASE_LABELS[cid]}, best: {R.variant_title(cid, best)}", fontsize=8)
@@ -776,10 +813,13 @@ def caption(name: str, window: int, variant: str) -> str:
     return CAPTIONS[name].format(window=window, variant=shown)
 
 
-def draw(name: str, R: Results, out) -> None:
-    """Draw figure ``name`` from ``R`` into the PNG ``out`` (written atomically)."""
+def draw(name: str, R: Results, out, data=None) -> None:
+    """Draw figure ``name`` from ``R`` into the PNG ``out`` and, when ``data`` is a path, its
+    source data there (:mod:`raddqn.figure_data`); both written atomically."""
     cases, fn = FIGURES[name]
     fig = fn(R, cases)
     plt = _plt()
+    if data is not None:
+        write_figure_data(fig, data)
     atomic_write(Path(out), lambda t: fig.savefig(t, format="png", bbox_inches="tight"))
     plt.close(fig)
