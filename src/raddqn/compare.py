@@ -413,7 +413,7 @@ def paper_comparison(runs: pd.DataFrame, t: pd.DataFrame, paper: pd.DataFrame, g
     screened = [c for c in t["case"].unique() if c in set(screened)]
     L = ["# RadDQN: the paper against this reproduction", "",
          "Table II metric: mean over training episodes of the reward per step (see "
-         "`results/table2.md`); ours is the mean over seeds with its "
+         "`table2.md`, beside this file); ours is the mean over seeds with its "
          f"{confidence:.0%} bootstrap interval. Two of our cells differ only when their "
          "intervals do not overlap (otherwise they tie); a DNC cell is neither a win nor a "
          "loss.", ""]
