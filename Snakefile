@@ -1,7 +1,7 @@
 # Snakemake workflow of the RadDQN replication suite.
 #
 #   snakemake --cores 2 all                        the whole study (config/config.yaml)
-#   snakemake --cores 2 --profile profiles/quick check    the CI tolerance check (small grid)
+#   snakemake --cores 2 --profile profiles/quick check    the CI check (small grid: exact on a known machine, else statistical)
 #   snakemake --cores 2 paper_check                Table II against the paper's, after `all`
 #   snakemake --cores 2 results/table2.md          one target and only what it needs
 #   snakemake --cores 2 paper_figures/fig3_two_sources.png   one figure, only its cases

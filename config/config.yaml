@@ -51,5 +51,8 @@ figures_dir: paper_figures
 # FIGURES_DIR/tables/. null: train (the main job).
 published: null
 
-# The tolerance check against committed reference values (see profiles/quick).
-reference: config/reference/quick.csv
+# The CI check against committed references (see profiles/quick, docs/workflow.md): exact
+# where the runs' machine fingerprint has an exact reference, statistical elsewhere.
+reference: config/reference/quick.csv              # statistical (raddqn check-power)
+reference_exact: config/reference/quick-exact.json  # exact, per machine fingerprint
+check_mode: auto      # auto, exact or statistical

@@ -1,4 +1,4 @@
-# The quick grid of profiles/quick (smoke tests and the CI tolerance check): merged over
+# The quick grid of profiles/quick (smoke tests and the CI check): merged over
 # config/config.yaml. All six variants on two cases, three seeds, 300 episodes (epsilon still
 # decays over the whole run: by 1/episodes per episode). Writes under results/quick/.
 results: results/quick

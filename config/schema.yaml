@@ -4,7 +4,7 @@ type: object
 additionalProperties: false
 required: [cases_file, results, cases, explorations, syncs, seeds, episodes, grouping, device, step,
            threads, checkpoint_every, window, table2_cases, dnc, bootstrap, reference,
-           paper_tolerance, figures_dir, figure_variant, published]
+           paper_tolerance, figures_dir, figure_variant, published, reference_exact, check_mode]
 properties:
   cases_file: {type: string, minLength: 1, description: the scenario catalogue}
   results: {type: string, minLength: 1, description: root of the workflow's outputs}
@@ -60,6 +60,8 @@ properties:
       confidence: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
       seed: {type: integer, minimum: 0}
   reference: {type: string}
+  reference_exact: {type: string}
+  check_mode: {enum: [auto, exact, statistical]}
   figures_dir: {type: string, minLength: 1}
   published:
     type: [string, "null"]

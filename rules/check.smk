@@ -1,4 +1,5 @@
-# Checks: the CI tolerance check (reduced grid vs committed reference values) and the
+# Checks: the CI check (reduced grid vs committed references: exact on a machine with an
+# exact reference, statistical elsewhere; raddqn.check) and the
 # paper check (the full grid's Table II vs the paper's). Both print their table; neither has
 # an output file, so each runs every time it is asked for.
 
@@ -7,6 +8,7 @@ rule check:
     input:
         runs=f"{ROOT}/summary/runs.csv",
         reference=config["reference"],
+        exact=config["reference_exact"],
     log:
         f"{ROOT}/logs/check/check.log",
     threads: 1
@@ -16,8 +18,11 @@ rule check:
         runtime=2,
     conda:
         "../envs/raddqn.yaml"
+    params:
+        mode=config["check_mode"],
     shell:
-        "raddqn check --summary {input.runs} --reference {input.reference} 2>&1 | tee {log}"
+        "raddqn check --summary {input.runs} --reference {input.reference} "
+        "--exact {input.exact} --mode {params.mode} 2>&1 | tee {log}"
 
 
 rule paper_check:

@@ -46,11 +46,13 @@ def test_summarize_table2_compare_check(tiny, capsys):
     assert (eps["frechet"] >= 0).all()
     assert r["gt_dijkstra_discounted_return"] == pytest.approx(1.764, abs=1e-3)
 
-    ref = tiny / "ref.csv"
-    assert main(["check", "--summary", str(out / "runs.csv"), "--write-reference", str(ref)]) == 0
+    # the runs were trained here: this machine writes their exact reference and checks it
+    ref = tiny / "exact.json"
+    assert main(["check", "--summary", str(out / "runs.csv"), "--write-exact", str(ref)]) == 0
     capsys.readouterr()
-    assert main(["check", "--summary", str(out / "runs.csv"), "--reference", str(ref)]) == 0
-    assert "10 of 10 numbers within tolerance" in capsys.readouterr().out
+    assert main(["check", "--summary", str(out / "runs.csv"), "--exact", str(ref)]) == 0
+    text = capsys.readouterr().out
+    assert text.startswith("mode: exact") and "18 of 18 numbers within tolerance" in text
 
     # Table II needs every variant of a case: the two runs fill two cells, the rest are n/a
     assert main(["table2", "--runs", str(out / "runs.csv"), "--cases", "case1",

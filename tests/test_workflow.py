@@ -205,8 +205,9 @@ def test_killed_workflow_resumes_to_identical_numbers(wf):
 
 @pytest.mark.workflow
 def test_check_fails_on_a_perturbed_configuration(wf):
-    """The quick check's tolerances catch a changed exploration rule (Algorithm 1's printed
-    peek test instead of the release's). The passing side, the reference configuration, is
+    """The quick check's statistical mode (forced: on the machine of an exact reference any
+    change fails exactly) catches a changed exploration rule (Algorithm 1's printed peek test
+    instead of the release's). The passing side, the reference configuration, is
     `.ci/run`'s own `snakemake --profile profiles/quick check`; this trains the case1 half of
     the quick grid (grouping by variant, which changes no number) under the other rule."""
     ref = pd.read_csv(wf / "config/reference/quick.csv", comment="#")
@@ -214,7 +215,8 @@ def test_check_fails_on_a_perturbed_configuration(wf):
     ref[ref["case"] == "case1"].to_csv(case1, index=False)
     args = ["--profile", "profiles/quick", "check", "--config", "results=results/perturbed",
             "cases=[case1]", "table2_cases=[case1]", "grouping=variant",
-            "reference=config/reference/case1.csv", "hyper={peek_test: paper}"]
+            "reference=config/reference/case1.csv", "check_mode=statistical",
+            "hyper={peek_test: paper}"]
     p = smk(wf, *args)
     assert p.returncode != 0
     out = p.stdout + p.stderr

@@ -1,108 +1,229 @@
-"""The CI tolerance check: a reduced grid's numbers against committed reference values.
+"""The CI check: a reduced grid's numbers against committed references, exactly where the
+machine allows and statistically where it does not.
 
-Per (case, exploration, sync), the mean over seeds of each metric in :data:`METRICS` is compared
-with ``config/reference/*.csv``. The tolerance of a number is the larger of a fixed floor (per
-metric, below) and ``K_SE`` standard errors of a difference of two seed means: on the same
-machine a rerun is bit for bit identical, and on another CPU the runs diverge chaotically and
-then differ like fresh seeds, which this allows for. A changed rule (reward, exploration, sync)
-moves these numbers by far more (tested).
+The numbers: per (case, exploration, sync) of the quick grid, the mean over its seeds of each
+metric in :data:`METRICS` (:func:`numbers`).
 
-Reference values come from ``raddqn check --summary SUMMARY --write-reference FILE`` on a
-finished quick grid (see ``docs/workflow.md``, "The CI tolerance check").
+- **Exact mode** (``config/reference/quick-exact.json``). A run is bit-reproducible on one
+  machine type (:mod:`raddqn.fingerprint`). The file holds, per machine fingerprint, every
+  number to full precision; when all runs of the summary carry one fingerprint and the file has
+  it, every number must be equal to the last bit. Any change to a rule, a hyperparameter or the
+  training step is then caught on that machine.
+- **Statistical mode** (``config/reference/quick.csv``), on any other machine, where the runs
+  diverge from the reference's bits and differ like fresh seeds. Per number the file holds the
+  mean ``reference`` and the standard deviation ``sd`` of single-seed values over ``n_ref``
+  reference seeds that the check does not use. A number passes when
+  ``|now - reference| <= z * sd * sqrt(1/n + 1/n_ref)`` (``n``: the check's seeds), and the grid
+  passes when every number does and the mean of the squared standardized differences (the
+  omnibus statistic, which sees many small shifts that no single number shows) is at most
+  ``q_max``. ``z`` and ``q_max`` were set, and the false-alarm rate measured, on two further sets
+  of seeds (:mod:`raddqn.power`, ``docs/workflow.md``).
+
+Both files are written by ``raddqn check-power`` (:mod:`raddqn.power`).
 """
 
 from __future__ import annotations
 
+import json
 import math
-import platform
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from . import __version__
+from .fingerprint import FIELDS
 from .results import atomic_write
 
-__all__ = ["METRICS", "K_SE", "reference_table", "check_table", "format_check"]
+__all__ = ["METRICS", "GROUP", "numbers", "exact_entry", "check_exact", "check_statistical",
+           "statistical_reference", "omnibus", "format_check", "load_statistical",
+           "load_exact", "write_exact", "write_statistical", "summary_fingerprint"]
 
-#: metric -> tolerance floor
-METRICS = {
-    "mean_reward_per_step": 0.05,
-    "win_rate": 0.05,
-    "frac_random": 0.02,
-    "frac_converted": 0.02,
-    "mean_steps": 1.0,
-}
-K_SE = 4.0  #: standard errors of a difference of two means (each over the seeds)
+#: the metrics of a run compared per case x variant (columns of the summary's runs.csv): the
+#: reward per step over the run and its first 20 %, wins, steps, the action types of Algorithm
+#: 1 and the target updates of Algorithm 2 by kind
+METRICS = ("mean_reward_per_step", "early_reward_per_step", "win_rate", "mean_steps",
+           "frac_random", "frac_converted", "sync_fast", "sync_slow", "sync_regular")
 GROUP = ["case", "exploration", "sync"]
+KEY = [*GROUP, "metric"]
+#: the counts among METRICS: one that the reference seeds never moved from a value other than 0
+#: is given half a count of spread (a zero is structural: vanilla sync never updates fast or
+#: slow, vanilla exploration never converts, improvised sync never updates regularly)
+COUNTS = ("sync_fast", "sync_slow", "sync_regular")
+COUNT_SD = 0.5
 
 
-def reference_table(runs: pd.DataFrame) -> pd.DataFrame:
-    """One row per (case, exploration, sync, metric): reference value and tolerance."""
+def numbers(runs: pd.DataFrame) -> pd.DataFrame:
+    """One row per (case, exploration, sync, metric): the seeds, their count, the episodes and
+    the mean over the seeds (``value``)."""
     rows = []
     for key, g in runs.groupby(GROUP, sort=True):
-        n = len(g)
-        for m, floor in METRICS.items():
-            v = g[m].to_numpy(dtype=float)
-            se = v.std(ddof=1) / math.sqrt(n) if n > 1 else 0.0
+        for m in METRICS:
             rows.append({**dict(zip(GROUP, key, strict=True)), "metric": m,
-                         "seeds": " ".join(str(s) for s in sorted(g["seed"])),
+                         "seeds": " ".join(str(s) for s in sorted(g["seed"])), "n": len(g),
                          "episodes": int(g["episodes"].iloc[0]),
-                         "reference": float(v.mean()),
-                         "tolerance": max(floor, K_SE * math.sqrt(2) * se)})
+                         "value": float(g[m].astype(float).mean())})
     return pd.DataFrame(rows)
 
 
-def write_reference(runs: pd.DataFrame, path, command: str) -> None:
-    t = reference_table(runs)
-    head = (f"# Reference values of the CI tolerance check (raddqn {__version__}).\n"
-            f"# Generated by: {command}\n"
-            f"# Machine: {platform.processor() or platform.machine()}, {platform.system()}\n")
-
-    def w(tmp):
-        with open(tmp, "w", encoding="utf-8") as f:
-            f.write(head)
-            t.to_csv(f, index=False, float_format="%.10g")
-    atomic_write(Path(path), w)
+def summary_fingerprint(runs: pd.DataFrame) -> str | None:
+    """The one machine fingerprint of every run in ``runs``, or None (none, or several)."""
+    if "fingerprint" not in runs.columns:
+        return None
+    ids = set(runs["fingerprint"].fillna("").astype(str))
+    return ids.pop() if len(ids) == 1 and "" not in ids else None
 
 
-def check_table(runs: pd.DataFrame, reference: pd.DataFrame) -> pd.DataFrame:
-    """Every reference number with the reproduced value and whether it passes. A reference
-    group missing from ``runs`` (or run with other seeds or episodes) fails."""
+# --------------------------------------------------------------------------- exact mode --
+def exact_entry(runs: pd.DataFrame, fingerprint: dict, command: str) -> dict:
+    """The exact reference of one machine: its fingerprint and every number of ``runs``."""
+    t = numbers(runs)
+    return {"fingerprint": {k: fingerprint.get(k) for k in FIELDS}, "command": command,
+            "seeds": str(t["seeds"].iloc[0]), "episodes": int(t["episodes"].iloc[0]),
+            "values": {"/".join(map(str, (r.case, r.exploration, r.sync, r.metric))): r.value
+                       for r in t.itertuples()}}
+
+
+def _same(a: float, b: float) -> bool:
+    return (math.isnan(a) and math.isnan(b)) or a == b
+
+
+def check_exact(runs: pd.DataFrame, entry: dict) -> pd.DataFrame:
+    """Every number of the exact reference ``entry`` against ``runs``: equal to the last bit.
+    A number missing from ``runs`` or run with other seeds or episodes fails."""
+    now = {"/".join(map(str, (r.case, r.exploration, r.sync, r.metric))): r
+           for r in numbers(runs).itertuples()}
     rows = []
-    for _, r in reference.iterrows():
-        g = runs[(runs["case"] == r["case"]) & (runs["exploration"] == r["exploration"])
-                 & (runs["sync"] == r["sync"])]
-        seeds = " ".join(str(s) for s in sorted(g["seed"]))
-        same = len(g) and seeds == str(r["seeds"]) and int(g["episodes"].iloc[0]) == r["episodes"]
-        val = float(g[r["metric"]].mean()) if same else math.nan
-        ok = bool(same) and abs(val - r["reference"]) <= r["tolerance"]
-        rows.append({**{k: r[k] for k in GROUP}, "metric": r["metric"],
-                     "reference": r["reference"], "reproduced": val,
-                     "tolerance": r["tolerance"], "pass": ok,
+    for key, ref in entry["values"].items():
+        case, exploration, sync, metric = key.split("/")
+        r = now.get(key)
+        same = r is not None and r.seeds == entry["seeds"] and r.episodes == entry["episodes"]
+        val = float(r.value) if same else math.nan
+        rows.append({"case": case, "exploration": exploration, "sync": sync, "metric": metric,
+                     "reference": float(ref), "reproduced": val, "tolerance": "exact",
+                     "pass": bool(same) and _same(val, float(ref)),
                      "note": "" if same else "not run with the reference's seeds and episodes"})
     return pd.DataFrame(rows)
 
 
-def format_check(t: pd.DataFrame) -> str:
-    lines = [f"{'case':<8}{'exploration':<12}{'sync':<11}{'metric':<22}{'reference':>11}"
-             f"{'reproduced':>12}{'tolerance':>11}  pass"]
+def load_exact(path) -> dict:
+    """The exact references: ``{"machines": {fingerprint id: entry}}``."""
+    try:
+        d = json.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ValueError(f"{path}: no such file") from None
+    except (ValueError, UnicodeDecodeError) as e:
+        raise ValueError(f"{path}: not a JSON file of exact references ({e})") from None
+    if not isinstance(d, dict) or not isinstance(d.get("machines"), dict):
+        raise ValueError(f"{path}: not a file of exact references (needs machines)")
+    return d
+
+
+def write_exact(path, fid: str, entry: dict) -> None:
+    """Add (or replace) machine ``fid``'s entry in the exact references at ``path``."""
+    path = Path(path)
+    d = load_exact(path) if path.exists() else {
+        "what": "exact references of the CI check: per machine fingerprint (raddqn.fingerprint), "
+                "the quick grid's numbers (raddqn.check.numbers) to full precision",
+        "machines": {}}
+    d["machines"][fid] = entry
+    text = json.dumps(d, indent=1, sort_keys=False) + "\n"
+    atomic_write(path, lambda t: Path(t).write_text(text, encoding="utf-8"))
+
+
+# --------------------------------------------------------------------- statistical mode --
+def statistical_reference(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per number, the mean and standard deviation of single-seed values over the seeds of
+    ``runs`` (the reference seeds) and their count; a count without spread away from 0 gets
+    :data:`COUNT_SD`."""
+    rows = []
+    for key, g in runs.groupby(GROUP, sort=True):
+        for m in METRICS:
+            v = g[m].to_numpy(dtype=float)
+            sd = float(v.std(ddof=1)) if len(v) > 1 else 0.0
+            if sd == 0 and m in COUNTS and v.mean() != 0:
+                sd = COUNT_SD
+            rows.append({**dict(zip(GROUP, key, strict=True)), "metric": m,
+                         "episodes": int(g["episodes"].iloc[0]), "n_ref": len(v),
+                         "reference": float(v.mean()), "sd": sd})
+    return pd.DataFrame(rows)
+
+
+def standardized(now: pd.DataFrame, ref: pd.DataFrame) -> pd.DataFrame:
+    """``ref`` joined with ``now``'s numbers: the difference and its standardized value ``zs``
+    (NaN where the reference has no spread)."""
+    t = ref.merge(numbers(now)[[*KEY, "value", "n", "seeds", "episodes"]], on=KEY, how="left",
+                  suffixes=("", "_now"))
+    scale = t["sd"] * np.sqrt(1.0 / t["n"] + 1.0 / t["n_ref"])
+    t["zs"] = np.where(scale > 0, (t["value"] - t["reference"]) / scale.where(scale > 0, 1),
+                       np.nan)
+    t["scale"] = scale
+    return t
+
+
+def omnibus(t: pd.DataFrame) -> float:
+    """Mean over the numbers with a spread of their squared standardized differences."""
+    z = t["zs"].to_numpy(dtype=float)
+    z = z[np.isfinite(z)]
+    return float(np.mean(z ** 2)) if len(z) else 0.0
+
+
+def check_statistical(runs: pd.DataFrame, ref: pd.DataFrame, z: float,
+                      q_max: float) -> tuple[pd.DataFrame, float]:
+    """Every number against the statistical reference, and the omnibus statistic. A number
+    passes within ``z`` standard errors of the difference (exactly, where the reference seeds
+    show no spread); the grid also needs the omnibus at most ``q_max``."""
+    t = standardized(runs, ref)
+    same = t["value"].notna() & (t["episodes_now"] == t["episodes"])
+    tol = z * t["scale"].fillna(0.0)
+    ok = same & ((t["value"] - t["reference"]).abs() <= tol + 1e-12 * t["reference"].abs())
+    out = pd.DataFrame({**{k: t[k] for k in KEY}, "reference": t["reference"],
+                        "reproduced": t["value"].where(same), "tolerance": tol, "pass": ok,
+                        "note": np.where(same, "", "not run with the reference's episodes")})
+    return out, omnibus(t[same])
+
+
+def load_statistical(path) -> tuple[pd.DataFrame, float, float]:
+    """The statistical reference table and its ``z`` and ``q_max``."""
+    try:
+        t = pd.read_csv(path, comment="#")
+    except FileNotFoundError:
+        raise ValueError(f"{path}: no such file") from None
+    need = {*KEY, "episodes", "n_ref", "reference", "sd", "z", "q_max"}
+    if missing := need - set(t.columns):
+        raise ValueError(f"{path}: missing columns {', '.join(sorted(missing))}")
+    for c in ("reference", "sd", "z", "q_max"):
+        if not np.isfinite(t[c]).all():
+            raise ValueError(f"{path}: {c}: every value must be a finite number")
+    return t, float(t["z"].iloc[0]), float(t["q_max"].iloc[0])
+
+
+def write_statistical(path, ref: pd.DataFrame, z: float, q_max: float, header: str) -> None:
+    t = ref.assign(z=z, q_max=q_max)
+
+    def w(tmp):
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write("".join(f"# {line}\n" for line in header.splitlines()))
+            t.to_csv(f, index=False, float_format="%.10g")
+    atomic_write(Path(path), w)
+
+
+# ----------------------------------------------------------------------------- output --
+def format_check(t: pd.DataFrame, mode_line: str, q: float | None = None,
+                 q_max: float | None = None) -> str:
+    """The per-number table (reference, now, tolerance or "exact", pass), the mode and the
+    verdict."""
+    lines = [mode_line,
+             f"{'case':<8}{'exploration':<12}{'sync':<11}{'metric':<22}{'reference':>14}"
+             f"{'now':>14}{'tolerance':>11}  pass"]
     for _, r in t.iterrows():
+        tol = r["tolerance"] if isinstance(r["tolerance"], str) else f"{r['tolerance']:.4g}"
         lines.append(f"{r['case']:<8}{r['exploration']:<12}{r['sync']:<11}{r['metric']:<22}"
-                     f"{r['reference']:>11.4f}{r['reproduced']:>12.4f}{r['tolerance']:>11.4f}  "
+                     f"{r['reference']:>14.6g}{r['reproduced']:>14.6g}{tol:>11}  "
                      f"{'yes' if r['pass'] else 'NO'}" + (f"  ({r['note']})" if r["note"] else ""))
     n_bad = int((~t["pass"]).sum())
     lines.append(f"{len(t) - n_bad} of {len(t)} numbers within tolerance"
                  + (f"; {n_bad} drifted" if n_bad else ""))
+    if q is not None:
+        lines.append(f"omnibus (mean squared standardized difference): {q:.3f}, at most "
+                     f"{q_max:.3f}: {'pass' if q <= q_max else 'FAIL'}")
     return "\n".join(lines) + "\n"
-
-
-def load_reference(path) -> pd.DataFrame:
-    t = pd.read_csv(path, comment="#", dtype={"seeds": str})
-    need = {"case", "exploration", "sync", "metric", "seeds", "episodes", "reference",
-            "tolerance"}
-    if missing := need - set(t.columns):
-        raise ValueError(f"{path}: missing columns {', '.join(sorted(missing))}")
-    if not np.isfinite(t["tolerance"]).all():
-        raise ValueError(f"{path}: tolerance: every value must be a finite number")
-    return t

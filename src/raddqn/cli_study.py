@@ -10,6 +10,7 @@ and ``paper-check --strict`` exit with 1 when numbers drift.
 from __future__ import annotations
 
 import json
+import os
 import shlex
 import sys
 import time
@@ -20,15 +21,28 @@ import pandas as pd
 
 from .bundle import BundleError, make_bundle, verify
 from .cases import get_case
-from .check import check_table, format_check, load_reference, write_reference
+from .check import METRICS as CHECK_METRICS
+from .check import (
+    check_exact,
+    check_statistical,
+    exact_entry,
+    format_check,
+    load_exact,
+    load_statistical,
+    summary_fingerprint,
+    write_exact,
+)
 from .cli_common import UsageError, add_cases_flag, positive_int, probability
 from .compare import paper_check, paper_comparison
 from .data import data_file
 from .fidelity import default_fidelity_path, load_fidelity, to_csv
 from .fidelity import to_markdown as fidelity_markdown
 from .figures import FIGURES, Results, draw
+from .fingerprint import fingerprint_id, machine_fingerprint
+from .fused import resolve_step
 from .greedy import recompute_greedy
 from .hyper import EXPLORATIONS, SYNCS, VARIANTS
+from .power import check_power
 from .results import atomic_write, run_progress, write_greedy
 from .study import (
     BOOTSTRAP_RESAMPLES,
@@ -145,27 +159,78 @@ def cmd_compare(args) -> int:
     return 0
 
 
+def _summary_machine(runs) -> dict | None:
+    """This machine's fingerprint, if it is the one the summary's runs were trained on."""
+    fid = summary_fingerprint(runs)
+    for step in ("fused", "reference"):
+        for threads in range(1, (os.cpu_count() or 1) + 1):
+            fp = machine_fingerprint(threads, step)
+            if fid is not None and fingerprint_id(fp) == fid:
+                return fp
+    return None
+
+
 def cmd_check(args) -> int:
     runs = _csv(args.summary)
-    if args.write_reference:
-        cmd = "raddqn check " + " ".join(shlex.quote(a) for a in sys.argv[2:])
-        write_reference(runs, args.write_reference, cmd)
-        print(f"wrote {args.write_reference}")
+    _need(runs, args.summary, ["case", "exploration", "sync", "seed", "episodes", *CHECK_METRICS])
+    fid = summary_fingerprint(runs)
+    if args.write_exact:
+        fp = _summary_machine(runs)
+        if fp is None:
+            raise UsageError(f"{args.summary}: its runs were not all trained on this machine "
+                             f"(fingerprint {fid or 'mixed or unknown'}), so this machine cannot "
+                             "write their exact reference")
+        try:
+            write_exact(args.write_exact, fid, exact_entry(runs, fp, "raddqn check " + " ".join(
+                shlex.quote(a) for a in sys.argv[2:])))
+        except ValueError as e:
+            raise UsageError(str(e)) from None
+        print(f"{args.write_exact}: the exact reference of machine {fid}")
         return 0
-    if not args.reference:
-        raise UsageError("check: give --reference FILE (or --write-reference FILE)")
     try:
-        ref = load_reference(args.reference)
-    except FileNotFoundError:
-        raise UsageError(f"{args.reference}: no such file") from None
+        exact = load_exact(args.exact)["machines"] if args.exact else {}
+        entry = exact.get(fid) if fid else None
+        mode = args.mode if args.mode != "auto" else ("exact" if entry else "statistical")
+        if mode == "exact":
+            if entry is None:
+                raise UsageError(f"--mode exact: {args.exact}: no exact reference for the runs' "
+                                 f"machine fingerprint {fid or '(mixed or unknown)'}")
+            t, q, q_max = check_exact(runs, entry), None, None
+            fp = entry["fingerprint"]
+            line = (f"mode: exact (machine fingerprint {fid} of {args.exact}: "
+                    f"{fp['cpu_vendor']} {fp['cpu_model']}, {fp['isa']}, torch {fp['torch']}, "
+                    f"{fp['threads']} thread(s), {fp['step']} step"
+                    + (f", {fp['compiler']}" if fp.get("compiler") else "") + ")")
+        else:
+            if not args.reference:
+                raise UsageError("check: statistical mode needs --reference FILE")
+            ref, z, q_max = load_statistical(args.reference)
+            t, q = check_statistical(runs, ref, z, q_max)
+            why = ("forced" if args.mode == "statistical" else
+                   f"machine fingerprint {fid or '(mixed or unknown)'} has no exact reference"
+                   + (f" in {args.exact}" if args.exact else ""))
+            line = (f"mode: statistical ({why}; reference {args.reference}: "
+                    f"{int(ref['n_ref'].iloc[0])} seeds, z = {z:.3f}, q_max = {q_max:.3f})")
     except ValueError as e:
         raise UsageError(str(e)) from None
-    t = check_table(runs, ref)
-    text = format_check(t)
+    text = format_check(t, line, q, q_max)
     print(text, end="")
-    if args.out and bool(t["pass"].all()):
+    ok = bool(t["pass"].all()) and (q is None or q <= q_max)
+    if args.out and ok:
         atomic_write(Path(args.out), lambda p: Path(p).write_text(text))
-    return 0 if bool(t["pass"].all()) else 1
+    return 0 if ok else 1
+
+
+def cmd_check_power(args) -> int:
+    try:
+        s = check_power(args.work, args.out_dir, machine_fingerprint(1, resolve_step("auto")),
+                        args.pool, args.grid)
+    except (ValueError, RuntimeError) as e:
+        raise UsageError(str(e)) from None
+    print(f"{args.out_dir}: quick-exact.json (machine {s['fingerprint_id']}), quick.csv "
+          f"(z {s['z']:.3f}, q_max {s['q_max']:.3f}), power.csv, power.md; false alarms "
+          f"{s['false_alarms']} of {s['false_alarm_triples']} triples")
+    return 0
 
 
 def cmd_paper_check(args) -> int:
@@ -357,14 +422,46 @@ def add_study_commands(sub) -> None:
     add_cases_flag(p)
     p.set_defaults(func=cmd_compare)
 
-    p = sub.add_parser("check", help="reproduced numbers against reference values (exit 1 on "
-                       "drift)")
+    p = sub.add_parser("check", help="the CI check: the quick grid's numbers against the "
+                       "committed references, exactly on a known machine, else statistically "
+                       "(exit 1 on drift)",
+                       description="Compare the seed means of the summary's numbers per case x "
+                       "variant (raddqn.check.METRICS) with the references. Exact mode, where "
+                       "the runs' machine fingerprint has an exact reference: every number equal "
+                       "to the last bit. Statistical mode elsewhere: each number within z "
+                       "standard errors and the omnibus at most q_max. Prints the mode and, per "
+                       "number, reference, now, tolerance (or exact) and pass.")
     p.add_argument("--summary", required=True, metavar="CSV", help="the summary's runs.csv")
-    p.add_argument("--reference", metavar="CSV", help="reference values to compare with")
-    p.add_argument("--write-reference", metavar="CSV",
-                   help="write reference values from the summary instead of checking")
+    p.add_argument("--reference", metavar="CSV",
+                   help="the statistical reference (config/reference/quick.csv)")
+    p.add_argument("--exact", metavar="JSON",
+                   help="the exact references per machine (config/reference/quick-exact.json)")
+    p.add_argument("--mode", choices=("auto", "exact", "statistical"), default="auto",
+                   help="auto (default): exact where the runs' machine has an exact reference, "
+                   "else statistical; exact or statistical to force one")
+    p.add_argument("--write-exact", metavar="JSON",
+                   help="add this machine's exact reference from the summary instead of checking")
     p.add_argument("--out", metavar="FILE", help="also write the table here when all pass")
     p.set_defaults(func=cmd_check)
+
+    p = sub.add_parser("check-power", help="train the quick grid's references and perturbation "
+                       "panel, write the check's references and its power table",
+                       description="Train (or reuse from --work) the quick grid on the check's "
+                       "seeds (this machine's exact reference), on a pool of other seeds (the "
+                       "statistical reference, its thresholds and its false-alarm rate, each "
+                       "from a disjoint set) and once per perturbation of the panel "
+                       "(raddqn.power.PANEL: the fidelity table's options flipped, "
+                       "hyperparameter slips); write quick-exact.json, quick.csv, power.csv and "
+                       "power.md into --out-dir. About 25 min on 2 cores.")
+    p.add_argument("--work", default="results/check-power", metavar="DIR",
+                   help="where the grids are trained and cached (a rerun reuses them)")
+    p.add_argument("--out-dir", default="config/reference", metavar="DIR")
+    p.add_argument("--pool", type=positive_int, default=60,
+                   help="seeds of the unperturbed pool (reference 2/5, thresholds and false "
+                   "alarms 3/10 each; default 60)")
+    p.add_argument("--grid", default="config/quick.yaml", metavar="YAML",
+                   help="the quick grid's definition")
+    p.set_defaults(func=cmd_check_power)
 
     p = sub.add_parser("figure", help="draw one paper figure from the workflow's outputs")
     p.add_argument("name", help="figure name, e.g. fig3_two_sources (see raddqn.figures)")

@@ -29,6 +29,7 @@ the reference.
 from __future__ import annotations
 
 import ctypes
+import functools
 import hashlib
 import os
 import platform
@@ -94,6 +95,20 @@ class _Batch(ctypes.Structure):
 def _compiler() -> str | None:
     cxx = os.environ.get("CXX") or "c++"
     return shutil.which(cxx) or (None if os.environ.get("CXX") else shutil.which("g++"))
+
+
+@functools.cache
+def compiler_version() -> str | None:
+    """The first line of the compiler's ``--version`` (None without a compiler): part of the
+    machine fingerprint of fused-step runs (:mod:`raddqn.fingerprint`)."""
+    cxx = _compiler()
+    if cxx is None:
+        return None
+    try:
+        out = subprocess.run([cxx, "--version"], capture_output=True, text=True, timeout=60)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return (out.stdout.splitlines() or [""])[0].strip() or None
 
 
 def _cpu_fingerprint() -> str:

@@ -13,7 +13,8 @@
   (``torch.load(path, weights_only=True)``).
 - ``greedy.json``: the final policy's greedy path from S and its returns
   (:func:`raddqn.greedy.greedy_summary`).
-- ``run.json``: configuration, seed, versions, device, wall time, moves and ``status``
+- ``run.json``: configuration, seed, versions, device, wall time, moves, the machine fingerprint
+  (``machine``, :mod:`raddqn.fingerprint`) and ``status``
   ("complete" or "error" with ``error``); written last.
 - ``checkpoint.pt`` and ``progress.json`` (episodes done, rewritten about every 30 s) while
   training; both are removed when the run completes.

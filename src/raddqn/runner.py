@@ -18,6 +18,7 @@ import torch
 
 from . import results as rio
 from .cases import Case, get_case
+from .fingerprint import machine_fingerprint
 from .fused import FusedTrainer, resolve_step
 from .greedy import greedy_summary
 from .hyper import Hyper, RunResult, RunSpec
@@ -115,6 +116,7 @@ def train_runs(
                     if out_dirs is not None:
                         info = {"device": str(tr.device), "step": step,
                                 "threads": torch.get_num_threads(),
+                                "machine": machine_fingerprint(torch.get_num_threads(), step),
                                 "batch_runs": len(members),
                                 "wall_time_s": time.perf_counter() - t0, **(meta or {})}
                         greedy = (greedy_summary(res.params, res.case, h, seed=res.spec.seed)

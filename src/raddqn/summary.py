@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .fingerprint import fingerprint_id
 from .hyper import Hyper
 from .metrics import frechet_many
 from .results import atomic_write, episode_paths
@@ -77,6 +78,8 @@ def summarize_run(directory, gt: dict, window: int, dnc_last: int, dnc_win: floa
         "moves": int(info["moves"]),
         "wall_time_s": float(info.get("wall_time_s", float("nan"))),
         "device": info.get("device", ""),
+        # the machine fingerprint the run was trained on (raddqn.fingerprint; "" if unknown)
+        "fingerprint": fingerprint_id(info["machine"]) if info.get("machine") else "",
         "mean_reward_per_step": float(ep["return_per_step"].mean()),
         "mean_return": float(ep["return"].mean()),
         "mean_discounted_return": float(ep["discounted_return"].mean()),
