@@ -452,7 +452,7 @@ def add_study_commands(sub) -> None:
                        "from a disjoint set) and once per perturbation of the panel "
                        "(raddqn.power.PANEL: the fidelity table's options flipped, "
                        "hyperparameter slips); write quick-exact.json, quick.csv, power.csv and "
-                       "power.md into --out-dir. About 25 min on 2 cores.")
+                       "power.md into --out-dir. About 31 min on 2 cores (30 s once cached).")
     p.add_argument("--work", default="results/check-power", metavar="DIR",
                    help="where the grids are trained and cached (a rerun reuses them)")
     p.add_argument("--out-dir", default="config/reference", metavar="DIR")
