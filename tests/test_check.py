@@ -113,9 +113,9 @@ def test_the_omnibus_sees_shifts_that_no_single_number_shows(tmp_path):
     t, q = check_statistical(shifted, ref, z=4.0, q_max=2.0)
     k = int((ref["sd"] > 0).sum())  # numbers with a spread: two of them 3 standard errors off
     assert t["pass"].all() and q == pytest.approx(2 * 9.0 / k)
-    assert q > 2.0 and "omnibus" in format_check(t, "mode: statistical", q, 2.0)
-    assert "FAIL" in format_check(t, "mode: statistical", q, 2.0)
-    assert "FAIL" not in format_check(t, "mode: statistical", q, 2.5)
+    assert q > 2.0 and "omnibus" in format_check(t, "mode: statistical", q, q - 0.01)
+    assert "FAIL" in format_check(t, "mode: statistical", q, q - 0.01)
+    assert "FAIL" not in format_check(t, "mode: statistical", q, q + 0.01)
     path = tmp_path / "quick.csv"
     write_statistical(path, ref, 4.0, 5.0, "a header\nof two lines")
     back, z, q_max = load_statistical(path)

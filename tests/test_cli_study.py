@@ -52,7 +52,7 @@ def test_summarize_table2_compare_check(tiny, capsys):
     capsys.readouterr()
     assert main(["check", "--summary", str(out / "runs.csv"), "--exact", str(ref)]) == 0
     text = capsys.readouterr().out
-    assert text.startswith("mode: exact") and "18 of 18 numbers within tolerance" in text
+    assert text.startswith("mode: exact") and "16 of 16 numbers within tolerance" in text
 
     # Table II needs every variant of a case: the two runs fill two cells, the rest are n/a
     assert main(["table2", "--runs", str(out / "runs.csv"), "--cases", "case1",

@@ -39,10 +39,12 @@ __all__ = ["METRICS", "GROUP", "numbers", "exact_entry", "check_exact", "check_s
            "load_exact", "write_exact", "write_statistical", "summary_fingerprint"]
 
 #: the metrics of a run compared per case x variant (columns of the summary's runs.csv): the
-#: reward per step over the run and its first 20 %, wins, steps, the action types of Algorithm
-#: 1 and the target updates of Algorithm 2 by kind
-METRICS = ("mean_reward_per_step", "early_reward_per_step", "win_rate", "mean_steps",
-           "frac_random", "frac_converted", "sync_fast", "sync_slow", "sync_regular")
+#: reward per step, wins, steps, the action types of Algorithm 1 and the target updates of
+#: Algorithm 2 by kind. Of the sets raddqn.power compares, this one caught the most of the
+#: panel in the statistical mode, tied with the five without the sync counts, which the exact
+#: mode gains by (config/reference/power.md)
+METRICS = ("mean_reward_per_step", "win_rate", "mean_steps", "frac_random", "frac_converted",
+           "sync_fast", "sync_slow", "sync_regular")
 GROUP = ["case", "exploration", "sync"]
 KEY = [*GROUP, "metric"]
 #: the counts among METRICS: one that the reference seeds never moved from a value other than 0
@@ -52,12 +54,12 @@ COUNTS = ("sync_fast", "sync_slow", "sync_regular")
 COUNT_SD = 0.5
 
 
-def numbers(runs: pd.DataFrame) -> pd.DataFrame:
+def numbers(runs: pd.DataFrame, metrics=METRICS) -> pd.DataFrame:
     """One row per (case, exploration, sync, metric): the seeds, their count, the episodes and
     the mean over the seeds (``value``)."""
     rows = []
     for key, g in runs.groupby(GROUP, sort=True):
-        for m in METRICS:
+        for m in metrics:
             rows.append({**dict(zip(GROUP, key, strict=True)), "metric": m,
                          "seeds": " ".join(str(s) for s in sorted(g["seed"])), "n": len(g),
                          "episodes": int(g["episodes"].iloc[0]),
@@ -131,13 +133,13 @@ def write_exact(path, fid: str, entry: dict) -> None:
 
 
 # --------------------------------------------------------------------- statistical mode --
-def statistical_reference(runs: pd.DataFrame) -> pd.DataFrame:
+def statistical_reference(runs: pd.DataFrame, metrics=METRICS) -> pd.DataFrame:
     """Per number, the mean and standard deviation of single-seed values over the seeds of
     ``runs`` (the reference seeds) and their count; a count without spread away from 0 gets
     :data:`COUNT_SD`."""
     rows = []
     for key, g in runs.groupby(GROUP, sort=True):
-        for m in METRICS:
+        for m in metrics:
             v = g[m].to_numpy(dtype=float)
             sd = float(v.std(ddof=1)) if len(v) > 1 else 0.0
             if sd == 0 and m in COUNTS and v.mean() != 0:
@@ -151,7 +153,8 @@ def statistical_reference(runs: pd.DataFrame) -> pd.DataFrame:
 def standardized(now: pd.DataFrame, ref: pd.DataFrame) -> pd.DataFrame:
     """``ref`` joined with ``now``'s numbers: the difference and its standardized value ``zs``
     (NaN where the reference has no spread)."""
-    t = ref.merge(numbers(now)[[*KEY, "value", "n", "seeds", "episodes"]], on=KEY, how="left",
+    now = numbers(now, tuple(dict.fromkeys(ref["metric"])))  # the reference's metrics
+    t = ref.merge(now[[*KEY, "value", "n", "seeds", "episodes"]], on=KEY, how="left",
                   suffixes=("", "_now"))
     scale = t["sd"] * np.sqrt(1.0 / t["n"] + 1.0 / t["n_ref"])
     t["zs"] = np.where(scale > 0, (t["value"] - t["reference"]) / scale.where(scale > 0, 1),

@@ -35,6 +35,7 @@ import yaml
 
 from .cases import get_case
 from .check import (
+    METRICS,
     check_exact,
     check_statistical,
     exact_entry,
@@ -71,6 +72,16 @@ PANEL = [
     ("batch_size -20 % (24)", {"batch_size": 24}, "auto"),
 ]
 _MAIN = "import sys; from raddqn.cli import main; sys.exit(main(sys.argv[1:]))"
+#: the metric sets whose statistical power is compared (the check's: raddqn.check.METRICS)
+METRIC_SETS = {
+    "the old check's five": ("mean_reward_per_step", "win_rate", "mean_steps", "frac_random",
+                             "frac_converted"),
+    "the five and the early reward": ("mean_reward_per_step", "early_reward_per_step",
+                                      "win_rate", "mean_steps", "frac_random",
+                                      "frac_converted"),
+    "the five and the sync counts (the check's)": METRICS,
+    "the five, the early reward and the sync counts": (*METRICS, "early_reward_per_step"),
+}
 FAMILY_ALPHA = 0.0025  #: the Bonferroni floor of z: this family-wise level over all numbers
 QUANTILE = 0.9975  #: of B's triples, for z and q_max
 
@@ -155,6 +166,23 @@ def _bonferroni_z(k: int, alpha: float) -> float:
     return float(NormalDist().inv_cdf(1 - alpha / (2 * k)))
 
 
+def _calibrate(pooled, A, B, C, metrics=METRICS):
+    """Reference from A, thresholds from B's triples, alarms on C's triples."""
+    ref = statistical_reference(pooled[pooled["seed"].isin(A)], metrics)
+    nullB = _null_stats(pooled, ref, B)
+    z = max(_bonferroni_z(len(ref), FAMILY_ALPHA), float(np.quantile(nullB["zmax"], QUANTILE)))
+    q_max = float(np.quantile(nullB["q"], QUANTILE))
+    nullC = _null_stats(pooled, ref, C)
+    alarms = (nullC["zmax"] > z) | (nullC["q"] > q_max) | nullC["flat_moved"]
+    return ref, z, q_max, nullB, nullC, alarms
+
+
+def _caught(runs, ref, z, q_max) -> tuple[bool, int, float]:
+    st, q = check_statistical(runs, ref, z, q_max)
+    n = int((~st["pass"]).sum())
+    return bool(n or q > q_max), n, q
+
+
 def check_power(work, out_dir, fingerprint: dict, pool_size: int = 60, grid_file=None,
                 say=print) -> dict:
     """Train what is missing under ``work``, write the references and the power table into
@@ -172,13 +200,8 @@ def check_power(work, out_dir, fingerprint: dict, pool_size: int = 60, grid_file
         f"false-alarm {len(C)}")
     base = run_grid(work, "none", grid, check_seeds, {}, "auto", say)
     pooled = run_grid(work, "pool", grid, pool, {}, "auto", say)
-    ref = statistical_reference(pooled[pooled["seed"].isin(A)])
+    ref, z, q_max, nullB, nullC, alarms = _calibrate(pooled, A, B, C)
     k = int((ref["sd"] > 0).sum())
-    nullB = _null_stats(pooled, ref, B)
-    z = max(_bonferroni_z(len(ref), FAMILY_ALPHA), float(np.quantile(nullB["zmax"], QUANTILE)))
-    q_max = float(np.quantile(nullB["q"], QUANTILE))
-    nullC = _null_stats(pooled, ref, C)
-    alarms = (nullC["zmax"] > z) | (nullC["q"] > q_max) | nullC["flat_moved"]
     disjoint = [" ".join(map(str, C[i:i + 3])) for i in range(0, len(C) - 2, 3)]
     alarms_disjoint = int(alarms[nullC["seeds"].isin(disjoint)].sum())
     fid = fingerprint_id(fingerprint)
@@ -191,21 +214,30 @@ def check_power(work, out_dir, fingerprint: dict, pool_size: int = 60, grid_file
               f"{len(B)} calibration seeds; false alarms on the {len(nullC)} triples of "
               f"{len(C)} further seeds: {int(alarms.sum())} ({alarms.mean():.2%}).")
     write_statistical(out_dir / "quick.csv", ref, z, q_max, header)
-    rows = []
+    rows, grids = [], {}
     for name, sets, step in [("none (the default configuration)", {}, "auto"), *PANEL]:
         runs = base if not sets and step == "auto" else run_grid(work, name, grid,
                                                                  check_seeds, sets, step, say)
+        grids[name] = runs
         ex = check_exact(runs, entry)
-        st, q = check_statistical(runs, ref, z, q_max)
-        n_st = int((~st["pass"]).sum())
+        caught, n_st, q = _caught(runs, ref, z, q_max)
         rows.append({"perturbation": name,
                      "exact: numbers differing": int((~ex["pass"]).sum()),
                      "exact: caught": bool((~ex["pass"]).any()),
                      "statistical: numbers outside": n_st,
                      "statistical: omnibus": round(q, 3),
-                     "statistical: caught": bool(n_st or q > q_max),
+                     "statistical: caught": caught,
                      "of": len(ex)})
     power = pd.DataFrame(rows)
+    sets_rows = []
+    for label, metrics in METRIC_SETS.items():  # which numbers give the statistical mode power
+        r, zz, qq, _, nC, al = _calibrate(pooled, A, B, C, metrics)
+        hits = [n for n, g in list(grids.items())[1:] if _caught(g, r, zz, qq)[0]]
+        sets_rows.append({"metrics": label, "numbers": len(r), "z": round(zz, 3),
+                          "q_max": round(qq, 3), "false alarms": int(al.sum()),
+                          "of triples": len(nC), "caught": len(hits), "of": len(grids) - 1,
+                          "unperturbed passes": not _caught(base, r, zz, qq)[0],
+                          "caught perturbations": "; ".join(hits)})
     power.to_csv(out_dir / "power.csv", index=False)
     summary = {"z": z, "q_max": q_max, "numbers": len(ref), "numbers_with_spread": k,
                "seeds": {"check": check_seeds, "reference": A, "calibration": B,
@@ -213,7 +245,8 @@ def check_power(work, out_dir, fingerprint: dict, pool_size: int = 60, grid_file
                "false_alarm_triples": len(nullC), "false_alarms": int(alarms.sum()),
                "false_alarm_rate": float(alarms.mean()),
                "disjoint_triples": len(disjoint), "false_alarms_disjoint": alarms_disjoint,
-               "fingerprint": fingerprint, "fingerprint_id": fid}
+               "fingerprint": fingerprint, "fingerprint_id": fid,
+               "metric_sets": pd.DataFrame(sets_rows)}
     (out_dir / "power.md").write_text(power_markdown(power, summary), encoding="utf-8")
     return summary
 
@@ -266,4 +299,16 @@ def power_markdown(power: pd.DataFrame, s: dict) -> str:
                      f"{r[3]} | {r[4]:.3f} | {'caught' if r[5] else 'missed'} |")
     lines[-len(power)] = lines[-len(power)].replace("| caught |", "| FAIL |").replace(
         "| missed |", "| pass |")
+    m = s["metric_sets"]
+    lines += ["", "## Which numbers give the statistical mode its power", "",
+              "Each metric set calibrated the same way (reference, thresholds and false alarms "
+              "on the same three sets of seeds) and judged on the same panel grids; the check "
+              "uses the set that caught the most and, among ties, the larger, whose exact mode "
+              "also sees Algorithm 2's target updates (`raddqn.check.METRICS`).", "",
+              "| metrics | numbers | z | q_max | false alarms | caught | unperturbed |",
+              "|---|---|---|---|---|---|---|"]
+    for r in m.itertuples(index=False):
+        lines.append(f"| {r.metrics} | {r.numbers} | {r.z:.3f} | {r.q_max:.3f} | "
+                     f"{r[4]} of {r[5]} | {r.caught} of {r.of} | "
+                     f"{'passes' if r[8] else 'FAILS'} |")
     return "\n".join(lines) + "\n"
