@@ -76,13 +76,17 @@ def summary_fingerprint(runs: pd.DataFrame) -> str | None:
 
 
 # --------------------------------------------------------------------------- exact mode --
+def _key(r) -> str:
+    """A number's name in the exact references: CASE/EXPLORATION/SYNC/METRIC."""
+    return f"{r.case}/{r.exploration}/{r.sync}/{r.metric}"
+
+
 def exact_entry(runs: pd.DataFrame, fingerprint: dict, command: str) -> dict:
     """The exact reference of one machine: its fingerprint and every number of ``runs``."""
     t = numbers(runs)
     return {"fingerprint": {k: fingerprint.get(k) for k in FIELDS}, "command": command,
             "seeds": str(t["seeds"].iloc[0]), "episodes": int(t["episodes"].iloc[0]),
-            "values": {"/".join(map(str, (r.case, r.exploration, r.sync, r.metric))): r.value
-                       for r in t.itertuples()}}
+            "values": {_key(r): r.value for r in t.itertuples()}}
 
 
 def _same(a: float, b: float) -> bool:
@@ -92,8 +96,7 @@ def _same(a: float, b: float) -> bool:
 def check_exact(runs: pd.DataFrame, entry: dict) -> pd.DataFrame:
     """Every number of the exact reference ``entry`` against ``runs``: equal to the last bit.
     A number missing from ``runs`` or run with other seeds or episodes fails."""
-    now = {"/".join(map(str, (r.case, r.exploration, r.sync, r.metric))): r
-           for r in numbers(runs).itertuples()}
+    now = {_key(r): r for r in numbers(runs).itertuples()}
     rows = []
     for key, ref in entry["values"].items():
         case, exploration, sync, metric = key.split("/")

@@ -38,7 +38,7 @@ from .data import data_file
 from .fidelity import default_fidelity_path, load_fidelity, to_csv
 from .fidelity import to_markdown as fidelity_markdown
 from .figures import FIGURES, Results, draw
-from .fingerprint import fingerprint_id, machine_fingerprint
+from .fingerprint import describe, fingerprint_id, machine_fingerprint
 from .fused import resolve_step
 from .greedy import recompute_greedy
 from .hyper import EXPLORATIONS, SYNCS, VARIANTS
@@ -162,10 +162,12 @@ def cmd_compare(args) -> int:
 def _summary_machine(runs) -> dict | None:
     """This machine's fingerprint, if it is the one the summary's runs were trained on."""
     fid = summary_fingerprint(runs)
+    if fid is None:
+        return None
     for step in ("fused", "reference"):
         for threads in range(1, (os.cpu_count() or 1) + 1):
             fp = machine_fingerprint(threads, step)
-            if fid is not None and fingerprint_id(fp) == fid:
+            if fingerprint_id(fp) == fid:
                 return fp
     return None
 
@@ -196,11 +198,8 @@ def cmd_check(args) -> int:
                 raise UsageError(f"--mode exact: {args.exact}: no exact reference for the runs' "
                                  f"machine fingerprint {fid or '(mixed or unknown)'}")
             t, q, q_max = check_exact(runs, entry), None, None
-            fp = entry["fingerprint"]
             line = (f"mode: exact (machine fingerprint {fid} of {args.exact}: "
-                    f"{fp['cpu_vendor']} {fp['cpu_model']}, {fp['isa']}, torch {fp['torch']}, "
-                    f"{fp['threads']} thread(s), {fp['step']} step"
-                    + (f", {fp['compiler']}" if fp.get("compiler") else "") + ")")
+                    f"{describe(entry['fingerprint'])})")
         else:
             if not args.reference:
                 raise UsageError("check: statistical mode needs --reference FILE")
@@ -452,7 +451,7 @@ def add_study_commands(sub) -> None:
                        "from a disjoint set) and once per perturbation of the panel "
                        "(raddqn.power.PANEL: the fidelity table's options flipped, "
                        "hyperparameter slips); write quick-exact.json, quick.csv, power.csv and "
-                       "power.md into --out-dir. About 31 min on 2 cores (30 s once cached).")
+                       "power.md into --out-dir. About 31 min on 2 cores (under 2 min once cached).")
     p.add_argument("--work", default="results/check-power", metavar="DIR",
                    help="where the grids are trained and cached (a rerun reuses them)")
     p.add_argument("--out-dir", default="config/reference", metavar="DIR")

@@ -20,7 +20,7 @@ import torch
 
 from .fused import compiler_version
 
-__all__ = ["machine_fingerprint", "fingerprint_id", "FIELDS"]
+__all__ = ["machine_fingerprint", "fingerprint_id", "describe", "FIELDS"]
 
 #: the fields of a fingerprint, in order
 FIELDS = ("cpu_vendor", "cpu_model", "isa", "torch", "threads", "step", "compiler")
@@ -61,3 +61,12 @@ def fingerprint_id(fp: dict) -> str:
     """A short stable name of a fingerprint (12 hex digits of the sha256 of its JSON)."""
     text = json.dumps({k: fp.get(k) for k in FIELDS}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+def describe(fp: dict) -> str:
+    """A fingerprint in words: "GenuineIntel Xeon, avx512f, torch 2.13.0+cpu, 1 thread, fused
+    step, c++ 12.2.0"."""
+    t = fp["threads"]
+    return (f"{fp['cpu_vendor']} {fp['cpu_model']}, {fp['isa']}, torch {fp['torch']}, "
+            f"{t} thread{'' if t == 1 else 's'}, {fp['step']} step"
+            + (f", {fp['compiler']}" if fp.get("compiler") else ""))

@@ -28,6 +28,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from statistics import NormalDist
 
 import numpy as np
 import pandas as pd
@@ -45,7 +46,7 @@ from .check import (
     write_exact,
     write_statistical,
 )
-from .fingerprint import fingerprint_id
+from .fingerprint import describe, fingerprint_id
 from .ground_truth import ground_truth
 from .hyper import VARIANTS, Hyper
 from .summary import summarize_case, write_table
@@ -138,21 +139,19 @@ def run_grid(work: Path, name: str, grid: dict, seeds, sets: dict, step: str,
     return t
 
 
-def _triples(seeds, limit=None):
-    return list(itertools.combinations(seeds, 3))[:limit]
-
-
 def _sd0_fails(t: pd.DataFrame) -> bool:
-    """A number without spread in the reference that moved (it must stay exact)."""
+    """A number without spread in the reference that moved (it must stay exact, as in
+    :func:`raddqn.check.check_statistical`)."""
     flat = t["scale"].fillna(0) <= 0
-    return bool((flat & ((t["value"] - t["reference"]).abs() > 1e-12)).any())
+    return bool((flat & ((t["value"] - t["reference"]).abs()
+                         > 1e-12 * t["reference"].abs())).any())
 
 
 def _null_stats(pool: pd.DataFrame, ref: pd.DataFrame, seeds) -> pd.DataFrame:
     """For every triple of ``seeds``: the largest |standardized difference|, the omnibus and
     whether a number without reference spread moved."""
     rows = []
-    for tri in _triples(seeds):
+    for tri in itertools.combinations(seeds, 3):
         t = standardized(pool[pool["seed"].isin(tri)], ref)
         z = t["zs"].abs().to_numpy(dtype=float)
         rows.append({"seeds": " ".join(map(str, tri)), "zmax": float(np.nanmax(z)),
@@ -161,8 +160,6 @@ def _null_stats(pool: pd.DataFrame, ref: pd.DataFrame, seeds) -> pd.DataFrame:
 
 
 def _bonferroni_z(k: int, alpha: float) -> float:
-    from statistics import NormalDist
-
     return float(NormalDist().inv_cdf(1 - alpha / (2 * k)))
 
 
@@ -200,7 +197,8 @@ def check_power(work, out_dir, fingerprint: dict, pool_size: int = 60, grid_file
         f"false-alarm {len(C)}")
     base = run_grid(work, "none", grid, check_seeds, {}, "auto", say)
     pooled = run_grid(work, "pool", grid, pool, {}, "auto", say)
-    ref, z, q_max, nullB, nullC, alarms = _calibrate(pooled, A, B, C)
+    calibrated = {METRICS: _calibrate(pooled, A, B, C)}  # the check's, reused below
+    ref, z, q_max, nullB, nullC, alarms = calibrated[METRICS]
     k = int((ref["sd"] > 0).sum())
     disjoint = [" ".join(map(str, C[i:i + 3])) for i in range(0, len(C) - 2, 3)]
     alarms_disjoint = int(alarms[nullC["seeds"].isin(disjoint)].sum())
@@ -231,7 +229,9 @@ def check_power(work, out_dir, fingerprint: dict, pool_size: int = 60, grid_file
     power = pd.DataFrame(rows)
     sets_rows = []
     for label, metrics in METRIC_SETS.items():  # which numbers give the statistical mode power
-        r, zz, qq, _, nC, al = _calibrate(pooled, A, B, C, metrics)
+        if metrics not in calibrated:
+            calibrated[metrics] = _calibrate(pooled, A, B, C, metrics)
+        r, zz, qq, _, nC, al = calibrated[metrics]
         hits = [n for n, g in list(grids.items())[1:] if _caught(g, r, zz, qq)[0]]
         sets_rows.append({"metrics": label, "numbers": len(r), "z": round(zz, 3),
                           "q_max": round(qq, 3), "false alarms": int(al.sum()),
@@ -264,7 +264,6 @@ def _upper95(k: int, n: int) -> float:
 
 
 def power_markdown(power: pd.DataFrame, s: dict) -> str:
-    fp = s["fingerprint"]
     n_ex = int(power["exact: caught"][1:].sum())
     n_st = int(power["statistical: caught"][1:].sum())
     lines = [
@@ -275,9 +274,8 @@ def power_markdown(power: pd.DataFrame, s: dict) -> str:
         f"({', '.join(map(str, s['seeds']['check']))}); each row is judged by both modes of "
         f"`raddqn check` over its {int(power['of'].iloc[0])} numbers (`raddqn.check.numbers`).",
         "",
-        f"- **Exact mode** (machine `{s['fingerprint_id']}`: {fp['cpu_vendor']} "
-        f"{fp['cpu_model']}, {fp['isa']}, torch {fp['torch']}, {fp['threads']} thread, "
-        f"{fp['step']} step, {fp['compiler']}): caught **{n_ex} of {len(power) - 1}** "
+        f"- **Exact mode** (machine `{s['fingerprint_id']}`: {describe(s['fingerprint'])}): "
+        f"caught **{n_ex} of {len(power) - 1}** "
         "perturbations.",
         f"- **Statistical mode** (forced): caught **{n_st} of {len(power) - 1}**, with a number "
         f"outside `z` = {s['z']:.3f} standard errors or the omnibus above `q_max` = "
