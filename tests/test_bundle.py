@@ -207,6 +207,9 @@ def test_every_figure_writes_its_source_data(tree, tmp_path):
         d = pd.read_csv(out)
         assert list(d.columns) == COLUMNS and (d["element"] == "title").any()
         assert len(d) > 20, name
+    assert main(["figure", "fig2_reward_function", "--results", str(tree), "--out",
+                 str(tmp_path / "y.png"), "--data", str(tmp_path / "y.json")]) == 2
+    assert not (tmp_path / "y.png").exists()
 
 
 # ---------------------------------------------------------------- the published profile --

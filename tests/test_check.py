@@ -234,3 +234,13 @@ def test_a_count_that_never_moved_gets_half_a_count_of_spread_unless_it_is_zero(
     assert t["pass"].all()  # one count off: 1 / (0.5 sqrt(1/3 + 1/10)) = 3.0 standard errors
     t, _ = check_statistical(now.assign(sync_regular=13.0), ref, z=4.0, q_max=100)
     assert t.loc[~t["pass"], "metric"].tolist() == ["sync_regular"]
+
+
+def test_a_foreign_summary_writes_no_exact_reference(tmp_path, capsys):
+    s = tmp_path / "runs.csv"
+    _runs(fingerprint="not-this-machine").to_csv(s, index=False)
+    out = tmp_path / "exact.json"
+    assert main(["check", "--summary", str(s), "--write-exact", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not all trained on this machine" in err[0]
+    assert not out.exists()
