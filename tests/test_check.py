@@ -135,7 +135,18 @@ def test_fingerprint_names_the_machine_and_its_id_is_stable():
     assert set(fp) == set(FIELDS) and fp["threads"] == 1
     assert machine_fingerprint(1, "reference")["compiler"] is None
     assert fingerprint_id(fp) == fingerprint_id(dict(fp))
-    assert fingerprint_id(fp) != fingerprint_id({**fp, "threads": 2})
+    ref = machine_fingerprint(1, "reference")
+    # the reference step's bits depend on the CPU and the thread count (PyTorch's kernels)
+    for k, v in (("threads", 2), ("isa", "avx512f"), ("cpu_model", "other")):
+        assert fingerprint_id(ref) != fingerprint_id({**ref, k: v}), k
+    # the fused step's do not (every rounding is in its source, tests/test_fused.py): one
+    # exact reference holds for an AVX2 and an AVX-512 machine; FMA, torch and compiler count
+    for k, v in (("threads", 2), ("isa", "avx512f"), ("cpu_model", "other"),
+                 ("cpu_vendor", "GenuineIntel")):
+        assert fingerprint_id(fp) == fingerprint_id({**fp, k: v}), k
+    for k, v in (("fma", not fp["fma"]), ("torch", "0.0"), ("compiler", "other"),
+                 ("step", "reference")):
+        assert fingerprint_id(fp) != fingerprint_id({**fp, k: v}), k
 
 
 def _cli_files(tmp_path, runs, fid):

@@ -184,3 +184,48 @@ def test_a_batch_may_mix_floor_shapes():
     for spec, got in zip(specs, mixed, strict=True):
         assert got.spec == spec and got.case.id == spec.case
         _same(got, train_runs([spec], h, step="fused")[0])
+
+
+#: the network's matrix products (input 400 or 500, hidden 200 and 100, 8 actions; the
+#: backward pass's products over the minibatch of 30)
+PRODUCTS = [(400, 200), (500, 200), (200, 100), (100, 8), (30, 100), (30, 8)]
+
+
+@pytest.mark.parametrize("k, n", PRODUCTS)
+def test_a_row_of_a_product_has_the_same_bits_alone_in_a_remainder_tile_or_a_full_batch(k, n):
+    """The compiled product's row i is the same bits computed alone (a one-row tile), in a
+    short remainder tile (2 to 7 rows) or among 64 rows (whole tiles and a whole-memory
+    block), on this machine's build: the lazy target values and checkpoints rely on it."""
+    g = torch.Generator().manual_seed(k * 1000 + n)
+    a = torch.randn(70, k, generator=g)
+    b = torch.randn(k, n, generator=g)
+    alone = torch.stack([fused.gemm(a[i:i + 1], b)[0] for i in range(70)])
+    assert torch.allclose(alone, a @ b, rtol=1e-4, atol=1e-3)  # it is the product
+    for m in [*range(2, 15), 31, 64, 70]:
+        for start in (0, 70 - m):
+            got = fused.gemm(a[start:start + m], b)
+            assert torch.equal(got, alone[start:start + m]), (m, start)
+
+
+def test_the_fused_step_has_the_same_bits_at_every_vector_width(monkeypatch):
+    """Every rounding is in the source (explicit fused multiply-adds, no contraction by the
+    compiler), so builds with 4-, 8- and 16-float vectors give the same products and the same
+    runs: what an AVX2 and an AVX-512 machine compute (issue 22's cause was a rounding chosen
+    by the compiler's tuning for one kind of CPU)."""
+    native = fused.build_info()["vector_width"]
+    widths = {w: fused.library_variant(f"RADDQN_VW={w}") for w in (4, 8, 16) if w != native}
+    assert {fused.build_info(lib)["vector_width"] for lib in widths.values()} == set(widths)
+    g = torch.Generator().manual_seed(5)
+    a, b = torch.randn(37, 400, generator=g), torch.randn(400, 200, generator=g)
+    want = fused.gemm(a, b)
+    for lib in widths.values():
+        assert torch.equal(fused.gemm(a, b, lib), want)
+    specs = [RunSpec("case2", "partial", "improvised", 11), RunSpec("case1", "vanilla", "vanilla", 7)]
+    h = Hyper(episodes=30)
+    base = train_runs(specs, h, step="fused")
+    for w, lib in widths.items():
+        monkeypatch.setattr(fused, "_lib", lib)
+        for x, y in zip(base, train_runs(specs, h, step="fused"), strict=True):
+            _same(x, y)
+        monkeypatch.undo()
+        assert fused.build_info()["vector_width"] == native, w

@@ -11,7 +11,7 @@ import torch
 from raddqn import results as rio
 from raddqn.cases import get_case
 from raddqn.greedy import greedy_path
-from raddqn.hyper import LOG_COLUMN, Hyper, RunSpec
+from raddqn.hyper import LOG_COLUMN, VARIANTS, Hyper, RunSpec
 from raddqn.runner import train_runs
 from raddqn.sync import improvised_gates
 from raddqn.train import Trainer
@@ -91,29 +91,72 @@ def test_progress_callback_sees_every_finished_episode():
     assert len(seen) >= 2 and seen[-1] == 60 and seen[0] < 60
 
 
+#: every variant, and the two runs that once changed with their checkpoints on an AVX2 machine
+#: (the fused step rounded a one-row tile otherwise than the others: issue 22)
+CHECKPOINTED = [RunSpec("case2", e, s, 11) for e, s in VARIANTS] + [
+    RunSpec("case1", "vanilla", "vanilla", 7)]
+
+
+@pytest.fixture(scope="module")
+def uninterrupted():
+    """Each step's in-memory runs of CHECKPOINTED (no files, no checkpoints), trained once."""
+    return {step: train_runs(CHECKPOINTED, SMALL, step=step) for step in ("fused", "reference")}
+
+
+class Kill(Exception):
+    pass
+
+
 @BOTH_STEPS
-def test_kill_and_resume_gives_identical_results(tmp_path, step):
-    specs = [RunSpec("case2", "partial", "improvised", 11), RunSpec("case2", "vanilla", "vanilla", 12)]
-    ref = train_runs(specs, SMALL, step=step)
-    dirs = [tmp_path / "a", tmp_path / "b"]
+@pytest.mark.parametrize("every", [1, 7, 10, 20])
+def test_a_run_does_not_depend_on_its_checkpoints(tmp_path, monkeypatch, uninterrupted, step,
+                                                  every):
+    """Writing checkpoints (every 1, 7, 10, 20 episodes) changes no number of any variant."""
+    saved = []
+    real = rio.save_checkpoint
+    monkeypatch.setattr(rio, "save_checkpoint", lambda d, st: (saved.append(d), real(d, st)))
+    dirs = [tmp_path / s.name for s in CHECKPOINTED]
+    got = train_runs(CHECKPOINTED, SMALL, out_dirs=dirs, checkpoint_every=every, step=step)
+    assert len(saved) >= 2 * len(CHECKPOINTED)  # checkpoints were written, round after round
+    for a, b in zip(uninterrupted[step], got, strict=True):
+        _same(a, b)
 
-    class Kill(Exception):
-        pass
 
-    def kill_after_checkpoint(tr):
-        if (dirs[0] / rio.CHECKPOINT).exists() and tr.tick_no > 600:
+@BOTH_STEPS
+@pytest.mark.parametrize("kill_at, lanes", [(10, None), (21, None), (24, 1), (50, None)],
+                         ids=["before-improvised", "just-after", "between-runs", "late"])
+def test_kill_and_resume_gives_identical_results(tmp_path, monkeypatch, uninterrupted, step,
+                                                 kill_at, lanes):
+    """Killed just after a checkpoint (before Algorithm 2's improvised rules may update, at
+    episode 20, just after, between two runs' checkpoints of one round, late), resumed: logs,
+    codes and parameters are those of the uninterrupted run."""
+    specs = [CHECKPOINTED[i] for i in (3, 1, 6)]  # partial/improvised, vanilla/improvised, 7
+    ref = [uninterrupted[step][i] for i in (3, 1, 6)]
+    dirs = [tmp_path / s.name for s in specs]
+    real, round_ = rio.save_checkpoint, []
+
+    def save_then_kill(d, st):  # the real save, then a kill once this round reached kill_at
+        real(d, st)
+        round_.append(int(st["ep"]))
+        n = len(round_) % len(specs) or len(specs)
+        if n == (lanes or len(specs)) and min(round_[-n:]) >= kill_at:
             raise Kill
 
+    monkeypatch.setattr(rio, "save_checkpoint", save_then_kill)
     with pytest.raises(Kill):
-        train_runs(specs, SMALL, out_dirs=dirs, checkpoint_every=20,
-                   progress=kill_after_checkpoint, step=step)
-    assert not (dirs[0] / "run.json").exists()
-    ck = rio.load_checkpoint(dirs[0])
-    assert int(ck["scalars"][0]) > 0
-    resumed = train_runs(specs, SMALL, out_dirs=dirs, checkpoint_every=20, step=step)
+        train_runs(specs, SMALL, out_dirs=dirs, checkpoint_every=1, step=step)
+    monkeypatch.setattr(rio, "save_checkpoint", real)
+    assert not any((d / "run.json").exists() for d in dirs)
+    at = [int(rio.load_checkpoint(d)["ep"]) for d in dirs]
+    assert kill_at <= at[0] < kill_at + 10  # the kill fell where it was meant to
+    if kill_at < SMALL.improv_min_episodes:
+        assert max(at) <= SMALL.improv_min_episodes
+    if lanes:  # the first run was saved a round later than the others: two resume ticks
+        assert at[0] > at[1]
+    resumed = train_runs(specs, SMALL, out_dirs=dirs, checkpoint_every=1, step=step)
     for a, b in zip(ref, resumed, strict=True):
         _same(a, b)
-    assert not (dirs[0] / rio.CHECKPOINT).exists()  # removed once complete
+    assert not any((d / rio.CHECKPOINT).exists() for d in dirs)  # removed once complete
     df = rio.load_episodes(dirs[0])
     assert len(df) == 60 and list(df.columns) == list(rio.EPISODE_COLUMNS)
 

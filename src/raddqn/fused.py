@@ -11,7 +11,11 @@ Same rules, other rounding: the products sum in another order than PyTorch's ker
 fused run and a reference run of one seed agree move for move only until a near tie of Q
 values falls the other way; their learning outcomes agree (``tests/test_fused.py``). Within
 the fused step every guarantee of the reference holds: a run's numbers do not depend on its
-batch or the thread count, a seed gives the same bits, a checkpoint resumes exactly.
+batch, the thread count or its checkpoints, a seed gives the same bits, a checkpoint resumes
+exactly. Every rounding of the fused step is written in its source (the compiler may not fuse
+a multiply and an add, ``-ffp-contract=off``; each fused multiply-add is explicit), so its
+bits do not depend on the vector width either: the same on an AVX2 and an AVX-512 machine
+(measured) and for a build of any width (tested), given hardware FMA and the same torch.
 
 One difference of schedule, not of numbers: a stored transition's target value
 max_a' Q_target(s', a') is computed when a minibatch first draws it (or at the next target
@@ -47,10 +51,11 @@ from .replay import key_dtype
 from .train import Trainer
 
 __all__ = ["FusedTrainer", "STEPS", "fused_step_problem", "resolve_step", "make_trainer",
-           "load_library", "FLAGS"]
+           "load_library", "library_variant", "build_info", "gemm", "FLAGS"]
 
 STEPS = ("auto", "fused", "reference")  #: the trainer's step: fused where it can, or one
-FLAGS = ("-O3", "-march=native", "-mprefer-vector-width=512", "-fopenmp", "-fno-math-errno", "-shared", "-fPIC", "-std=c++17")
+FLAGS = ("-O3", "-march=native", "-ffp-contract=off", "-mprefer-vector-width=512", "-fopenmp",
+         "-fno-math-errno", "-shared", "-fPIC", "-std=c++17")
 SOURCE = "fused_step.cpp"
 #: the phases of a fused move, as timed with ``FusedTrainer(profile=True)``
 PHASES = ("online forward (act + minibatch)", "act, move, remember", "target values (lazy)",
@@ -132,8 +137,10 @@ def build_dir() -> Path:
     return Path(base) / "raddqn"
 
 
-def _build() -> Path:
-    """Compile the library (or find it cached); raises RuntimeError with a one-line reason."""
+def _build(defines: tuple[str, ...] = ()) -> Path:
+    """Compile the library (or find it cached); raises RuntimeError with a one-line reason.
+    ``defines`` (``NAME=VALUE``) build a variant, for tests (``RADDQN_VW=4``: another vector
+    width)."""
     cxx = _compiler()
     if cxx is None:
         raise RuntimeError("no C++ compiler (c++, g++ or $CXX) on PATH")
@@ -143,7 +150,8 @@ def _build() -> Path:
                                  timeout=60).stdout
     except (OSError, subprocess.SubprocessError) as e:
         raise RuntimeError(f"{cxx} --version failed: {e}") from None
-    key = hashlib.sha256(b"\0".join([src, version.encode(), " ".join(FLAGS).encode(),
+    flags = [*FLAGS, *(f"-D{d}" for d in defines)]
+    key = hashlib.sha256(b"\0".join([src, version.encode(), " ".join(flags).encode(),
                                      _cpu_fingerprint().encode()])).hexdigest()[:16]
     out = build_dir() / f"fused_step-{key}.so"
     if out.exists():
@@ -154,7 +162,7 @@ def _build() -> Path:
         cpp.write_bytes(src)
         so = Path(tmp) / out.name
         try:
-            r = subprocess.run([cxx, *FLAGS, str(cpp), "-o", str(so)], capture_output=True,
+            r = subprocess.run([cxx, *flags, str(cpp), "-o", str(so)], capture_output=True,
                                text=True, timeout=600)
         except (OSError, subprocess.SubprocessError) as e:
             raise RuntimeError(f"{cxx} failed: {e}") from None
@@ -173,19 +181,55 @@ def load_library() -> ctypes.CDLL:
     if _problem is not None:
         raise RuntimeError(_problem)
     try:
-        lib = ctypes.CDLL(str(_build()))
-        lib.raddqn_run.restype = None
-        lib.raddqn_run.argtypes = [ctypes.POINTER(_Batch)]
-        lib.raddqn_resolve.restype = None
-        lib.raddqn_resolve.argtypes = [ctypes.POINTER(_Batch)]
-        lib.raddqn_batch_size.restype = ctypes.c_int64
-        if lib.raddqn_batch_size() != ctypes.sizeof(_Batch):
-            raise RuntimeError("the compiled Batch and raddqn.fused._Batch differ")
+        lib = _open(_build())
     except (OSError, RuntimeError) as e:
         _problem = str(e)
         raise RuntimeError(_problem) from None
     _lib = lib
     return lib
+
+
+def _open(path: Path) -> ctypes.CDLL:
+    lib = ctypes.CDLL(str(path))
+    lib.raddqn_run.restype = None
+    lib.raddqn_run.argtypes = [ctypes.POINTER(_Batch)]
+    lib.raddqn_resolve.restype = None
+    lib.raddqn_resolve.argtypes = [ctypes.POINTER(_Batch)]
+    for f in ("raddqn_batch_size", "raddqn_vector_width", "raddqn_hardware_fma"):
+        getattr(lib, f).restype = ctypes.c_int64
+    lib.raddqn_gemm.restype = None
+    lib.raddqn_gemm.argtypes = [_I, _I, _I, _P, _P, _P]
+    if lib.raddqn_batch_size() != ctypes.sizeof(_Batch):
+        raise RuntimeError("the compiled Batch and raddqn.fused._Batch differ")
+    return lib
+
+
+def library_variant(*defines: str) -> ctypes.CDLL:
+    """A variant of the compiled step built with ``defines`` (for tests: ``"RADDQN_VW=4"``
+    computes with 4-float vectors), cached like the library itself."""
+    return _open(_build(tuple(defines)))
+
+
+def build_info(lib: ctypes.CDLL | None = None) -> dict:
+    """What the compiled step computes with: ``vector_width`` (floats per vector) and
+    ``hardware_fma`` (a fused multiply-add is one instruction; without one the step multiplies
+    and adds, rounding twice, and its bits differ from those of machines with one)."""
+    lib = lib or load_library()
+    return {"vector_width": int(lib.raddqn_vector_width()),
+            "hardware_fma": bool(lib.raddqn_hardware_fma())}
+
+
+def gemm(a: torch.Tensor, b: torch.Tensor, lib: ctypes.CDLL | None = None) -> torch.Tensor:
+    """``a @ b`` (float32, contiguous) by the compiled step's matrix product: each element sums
+    its terms in index order by fused multiply-adds, whatever the rows computed with it."""
+    lib = lib or load_library()
+    a, b = a.float().contiguous(), b.float().contiguous()
+    (m, k), (k2, n) = a.shape, b.shape
+    if k != k2:
+        raise ValueError(f"gemm: shapes {tuple(a.shape)} and {tuple(b.shape)} do not chain")
+    out = torch.empty(m, n, dtype=torch.float32)
+    lib.raddqn_gemm(m, n, k, a.data_ptr(), b.data_ptr(), out.data_ptr())
+    return out
 
 
 def fused_step_problem(hyper: Hyper | None = None, device="cpu") -> str | None:

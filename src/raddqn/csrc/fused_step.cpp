@@ -9,12 +9,19 @@
 // Guarantees (tested in tests/test_fused.py):
 // - a run's numbers depend only on its own state: every run is computed by one thread with
 //   its own scratch, every sum runs in a fixed order whatever the batch or the thread count;
-// - a matrix product's element sums its terms in index order, the same for any number of
-//   rows, so computing a row alone or among others gives the same bits (the lazy target values
-//   below rely on it).
+// - a matrix product's element sums its terms in index order by fused multiply-adds, the same
+//   for any number of rows and any tile, so computing a row alone or among others gives the
+//   same bits (the lazy target values below rely on it);
+// - every rounding is written here: the compiler may not fuse a multiply and an add on its
+//   own (-ffp-contract=off), and each fused multiply-add the step does is an explicit `fma`
+//   or `vfma`. The bits then do not depend on the vector width or on the compiler's tuning:
+//   GCC's tuning for AMD Zen (-march=native there) keeps a multiply and an add apart in a loop
+//   with one accumulator (`avoid-fma-max-bits`), which once made a one-row tile round
+//   otherwise than the others, so that a run changed with its checkpoints (a checkpoint
+//   computes the pending target values in another grouping of rows).
 //
-// Built by raddqn.fused with `-O3 -march=native -fopenmp -fno-math-errno` (no -ffast-math:
-// IEEE arithmetic; -fno-math-errno only lets sqrt vectorise).
+// Built by raddqn.fused with `-O3 -march=native -ffp-contract=off -fopenmp -fno-math-errno`
+// (no -ffast-math: IEEE arithmetic; -fno-math-errno only lets sqrt vectorise).
 
 #include <algorithm>
 #include <array>
@@ -26,16 +33,23 @@
 #include <vector>
 
 #include <omp.h>
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#elif defined(__ARM_NEON)
+#include <arm_neon.h>
+#endif
 
 namespace {
 
-#if defined(__AVX512F__)
-constexpr int VW = 16;  // floats per vector register
-#elif defined(__AVX__)
-constexpr int VW = 8;
-#else
-constexpr int VW = 4;
+// floats per vector: the register's width, or RADDQN_VW (tests build other widths: same bits)
+#if !defined(RADDQN_VW) && defined(__AVX512F__)
+#define RADDQN_VW 16
+#elif !defined(RADDQN_VW) && defined(__AVX__)
+#define RADDQN_VW 8
+#elif !defined(RADDQN_VW)
+#define RADDQN_VW 4
 #endif
+constexpr int VW = RADDQN_VW;
 #ifndef RADDQN_NV
 #define RADDQN_NV 2
 #endif
@@ -56,6 +70,39 @@ typedef float vf __attribute__((vector_size(VW * 4)));
 
 inline vf vload(const float* p) { vf x; std::memcpy(&x, p, sizeof x); return x; }
 inline void vstore(float* p, vf x) { std::memcpy(p, &x, sizeof x); }
+
+// a * b + c rounded once, the one rounding of every fused multiply-add below. With hardware
+// FMA (x86-64 FMA3, AArch64) it is one instruction and its bits are the same on every such
+// machine; without it a multiply and an add (rounded twice: other bits, as the machine
+// fingerprint's arithmetic field says, raddqn.fingerprint).
+#if defined(__FMA__) || defined(__ARM_FEATURE_FMA)
+#define RADDQN_HW_FMA 1
+inline float fma(float a, float b, float c) { return __builtin_fmaf(a, b, c); }
+inline double fma(double a, double b, double c) { return __builtin_fma(a, b, c); }
+#else
+#define RADDQN_HW_FMA 0
+inline float fma(float a, float b, float c) { return a * b + c; }
+inline double fma(double a, double b, double c) { return a * b + c; }
+#endif
+
+// c + a * b per lane, rounded once (the matrix products' one operation): the instruction for
+// the vector width, or per lane where none applies (the same bits, slower)
+inline vf vfma(float a, vf b, vf c) {
+#if RADDQN_HW_FMA && RADDQN_VW == 16 && defined(__AVX512F__)
+  return (vf)_mm512_fmadd_ps(_mm512_set1_ps(a), (__m512)b, (__m512)c);
+#elif RADDQN_HW_FMA && RADDQN_VW == 8 && defined(__FMA__)
+  return (vf)_mm256_fmadd_ps(_mm256_set1_ps(a), (__m256)b, (__m256)c);
+#elif RADDQN_HW_FMA && RADDQN_VW == 4 && defined(__FMA__)
+  return (vf)_mm_fmadd_ps(_mm_set1_ps(a), (__m128)b, (__m128)c);
+#elif RADDQN_HW_FMA && RADDQN_VW == 4 && defined(__ARM_NEON)
+  return (vf)vfmaq_n_f32((float32x4_t)c, (float32x4_t)b, a);
+#elif RADDQN_HW_FMA
+  for (int q = 0; q < VW; q++) c[q] = __builtin_fmaf(a, b[q], c[q]);
+  return c;
+#else
+  return c + a * b;
+#endif
+}
 
 // One tile: C[0:R, 0:W*VW] (+)= A[0:R, 0:kc] B[0:kc, 0:W*VW]; A(i, p) = A[i * ars + p * acs];
 // B row-major (ldb), W vectors readable; only `cols` columns of C are written.
@@ -83,7 +130,7 @@ void tile(int kc, const float* A, long ars, long acs, const float* B, long ldb, 
     for (int j = 0; j < W; j++) b[j] = vload(B + p * ldb + j * VW);
     for (int i = 0; i < R; i++) {
       const float a = A[i * ars + p * acs];
-      for (int j = 0; j < W; j++) c[i][j] += a * b[j];
+      for (int j = 0; j < W; j++) c[i][j] = vfma(a, b[j], c[i][j]);
     }
   }
   for (int i = 0; i < R; i++)
@@ -220,6 +267,11 @@ struct Batch {
 };
 
 int64_t raddqn_batch_size() { return sizeof(Batch); }
+
+// What this build computes with (raddqn.fused.build_info): floats per vector, and whether a
+// fused multiply-add is one instruction (1) or a multiply and an add (0).
+int64_t raddqn_vector_width() { return VW; }
+int64_t raddqn_hardware_fma() { return RADDQN_HW_FMA; }
 
 }  // extern "C"
 
@@ -368,12 +420,12 @@ struct Adam {
                   float* __restrict v, long n) const {
     for (long i = 0; i < n; i++) {
       const float gi = g[i];
-      const float mi = m[i] + w1 * (gi - m[i]);
-      const float vi = beta2 * v[i] + w2 * gi * gi;
+      const float mi = fma(w1, gi - m[i], m[i]);
+      const float vi = fma(beta2, v[i], w2 * gi * gi);
       m[i] = mi;
       v[i] = vi;
       // PyTorch divides by sqrt(bc2); a multiplication here (the divider is Adam's bottleneck)
-      p[i] -= step_size * mi / (std::sqrt(vi) * inv_bc2_sqrt + eps);
+      p[i] -= step_size * mi / fma(std::sqrt(vi), inv_bc2_sqrt, eps);
     }
   }
 };
@@ -506,10 +558,10 @@ bool run_move(const Batch& b, const Tick& tk, int64_t lane, Scratch& s, Clock& c
     float sum = 0.f;
     for (int j = 0; j < B; j++) {
       const float* sl = ARQ + idx[j] * S_FIELDS;
-      const float y = sl[S_REWARD] + sl[S_DISCOUNT] * sl[S_QNEXT];  // eq. 1
+      const float y = fma(sl[S_DISCOUNT], sl[S_QNEXT], sl[S_REWARD]);  // eq. 1
       const int a = (int)sl[S_ACTION];
       const float diff = f.q[(j + 1) * NA + a] - y;
-      sum += diff * diff;
+      sum = fma(diff, diff, sum);
       dq[j * NA + a] = scale * diff;
     }
     loss = sum / B;
@@ -578,7 +630,7 @@ bool run_move(const Batch& b, const Tick& tk, int64_t lane, Scratch& s, Clock& c
   // 5. bookkeeping (raddqn.train.Trainer.tick; episode ends are Python's)
   const double rr = r;
   acc[b.c_return] += rr;
-  acc[b.c_disc_return] += b.disc[lane] * rr;
+  acc[b.c_disc_return] = fma(b.disc[lane], rr, acc[b.c_disc_return]);
   acc[b.c_type[atype]] += 1.0;
   if (tk.learn) {
     acc[b.c_loss_sum] += (double)loss;
@@ -736,6 +788,13 @@ void raddqn_run(const Batch* bp) {
 #pragma omp for schedule(dynamic, 1)
     for (int64_t lane = 0; lane < b.R; lane++) run_lane(b, lane, s);
   }
+}
+
+// C (m x n) = A (m x k) B (k x n), all row-major: the step's matrix product, for tests that a
+// row's bits do not depend on the rows computed with it (tests/test_fused.py).
+void raddqn_gemm(int64_t m, int64_t n, int64_t k, const float* A, const float* B, float* C) {
+  std::vector<float> pack(std::max<int64_t>(k, 1) * NB);
+  gemm((int)m, (int)n, (int)k, A, k, 1, B, n, C, n, pack.data());
 }
 
 // Fill every target value still pending (before a checkpoint: the state then holds no NaN
