@@ -5,6 +5,7 @@ from pathlib import Path
 
 import pytest
 
+from raddqn import sync
 from raddqn.cli import main
 from raddqn.hyper import LOG_COLUMN, Hyper, RunSpec
 from raddqn.release_log import (
@@ -13,22 +14,18 @@ from raddqn.release_log import (
     read_log,
     read_log_syncs,
     replay_sync,
+    same_update,
 )
 from raddqn.runner import train_runs
 
 LOG = Path(__file__).parent / "data" / "release-log-seed3007-exp_v-S_improv.csv"
 
 
-def _same(a, b) -> bool:
-    return (a.episode, a.kind, a.unsynced) == (b.episode, b.kind, b.unsynced) and abs(
-        a.F - b.F) <= 1e-6
-
-
 def test_the_release_log_replays_exactly_with_the_release_history():
     ref = read_log_syncs(LOG)
     got = replay_sync(read_log(LOG), Hyper())
     assert len(ref) == 281 and len(got) == 281
-    assert sum(_same(a, b) for a, b in zip(got, ref, strict=True)) == 281
+    assert sum(same_update(a, b) for a, b in zip(got, ref, strict=True)) == 281
     assert sum(e.outcome == "WL" for e in read_log(LOG)) == 51
 
 
@@ -41,7 +38,9 @@ def test_the_clean_history_differs_from_the_first_update():
 
 def test_the_command_prints_the_updates(capsys):
     assert main(["replay-sync", str(LOG)]) == 0
-    out = capsys.readouterr().out.splitlines()
+    captured = capsys.readouterr()
+    out = captured.out.splitlines()
+    assert captured.err == f"{LOG}: agrees with 281 of the log's 281 target updates\n"
     assert out[0] == "episode,kind,F,unsynced" and out[1] == "25,fast,576.000000,699"
     assert len(out) == 282
     assert main(["replay-sync", str(LOG), "--set", "win_history=clean"]) == 0
@@ -92,3 +91,44 @@ def test_replaying_a_trained_run_gives_its_own_updates():
         total += int(res.logs[:, [LOG_COLUMN["sync_fast"], LOG_COLUMN["sync_slow"]]].sum())
     assert total > 10
     assert format_updates([]) == "episode,kind,F,unsynced\n"
+
+
+def _log(tmp_path, episodes, syncs):
+    """A log in the release's format: episodes (outcome, moves), the release's updates."""
+    lines = ["episode,outcome,moves,syncs"]
+    lines += [f"{i},{o},{m},{syncs.get(i, '')}" for i, (o, m) in enumerate(episodes)]
+    p = tmp_path / "log.csv"
+    p.write_text("\n".join(lines) + "\n")
+    return p
+
+
+#: constructed logs where Algorithm 2's period is a whole number when an update fires: after
+#: 24 entries with 7 wins F = 600 - 600 * 7/24 = 425 (600 * (1 - 7/24) = 424.99999999999994),
+#: and with 10 wins F = 350 (slow period 700; the other order 699.99999999999986). The release
+#: fires when the counter passes F: at 426 (fast), at 701 (slow).
+WHOLE_PERIODS = {
+    # 17 losses, then 7 short wins (each a new maximum of the running win fraction, the last 5
+    # wins shorter than the older episodes): fast, with the counter at 410 before episode 24
+    "fast": ([("L", 20)] * 17 + [("W", 10)] * 7 + [("L", 31)],
+             {24: "fast:0.2917:425.0:426"}, "24,fast,425.000000,426", 425),
+    # 7 wins first (the running win fraction reaches 1 and is never a new maximum again, so no
+    # fast update), 14 losses, 3 wins: slow, with the counter at 690 before episode 24
+    "slow": ([("W", 25)] * 7 + [("L", 31)] * 14 + [("W", 27)] * 3 + [("L", 31)],
+             {24: "slow:0.4167:350.0:701"}, "24,slow,350.000000,701", 700),
+}
+
+
+@pytest.mark.parametrize("kind", list(WHOLE_PERIODS))
+def test_a_whole_period_fires_with_the_releases_counter(tmp_path, capsys, monkeypatch, kind):
+    episodes, syncs, row, early = WHOLE_PERIODS[kind]
+    log = _log(tmp_path, episodes, syncs)
+    assert main(["replay-sync", str(log)]) == 0
+    out, err = capsys.readouterr()
+    assert out.splitlines()[1:] == [row]
+    assert err.strip() == f"{log}: agrees with 1 of the log's 1 target updates"
+    # the other order of the same product fires a move early: the test can fail
+    monkeypatch.setattr(sync, "period", lambda R, s: s * (1 - R))
+    assert main(["replay-sync", str(log)]) == 0
+    out, err = capsys.readouterr()
+    assert out.splitlines()[1].split(",")[-1] == str(early)
+    assert "agrees with 0 of the log's 1" in err and "first difference: update 1" in err

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 import torch
 
+from raddqn import fused
 from raddqn.hyper import Hyper
-from raddqn.sync import sync_decision
+from raddqn.sync import improvised_gates, period, sync_decision
 
 H = Hyper()
 T, F_ = True, False
@@ -75,3 +77,47 @@ def test_compounded_sf_option_shrinks_the_period():
     assert float(sf[0]) == pytest.approx(300.0)
     _, _, _, sf_plain = _sync(*args)
     assert float(sf_plain[0]) == 600.0  # the release recomputes F from 600 every time
+
+
+# ------------------------------------------------------------ the period, as released --
+def _all_fractions(n_max=5000):
+    """Every win fraction w / n with 0 <= w <= n <= n_max (n = 0: no entries, R = 0)."""
+    n = np.repeat(np.arange(n_max + 1), np.arange(n_max + 1) + 1)
+    w = np.arange(len(n)) - np.repeat(np.cumsum(np.arange(n_max + 1)), np.arange(n_max + 1) + 1)
+    return w, n
+
+
+def test_the_period_is_the_releases_for_every_win_fraction_in_both_steps():
+    """F and the first counter value that fires (counter > F) are bit for bit the release's
+    ``600 - 600 * (w / n)`` in Python floats for every w / n up to 5000 entries, in the
+    reference step (raddqn.sync.improvised_gates, chunk by chunk) and the fused one; the
+    other order, 600 * (1 - R), differs (so the sweep can fail)."""
+    w, n = _all_fractions()
+    assert len(w) == 12_507_501 and (w <= n).all() and (w >= 0).all()
+    R = w / np.maximum(n, 1)
+    release = 600 - 600 * R  # numpy's float64 operations are Python's floats, one at a time
+    rng = np.random.default_rng(0)
+    for i in rng.integers(0, len(w), 2000):  # ... checked against Python floats themselves
+        assert release[i] == 600 - 600 * (int(w[i]) / max(int(n[i]), 1))
+    fused_F = fused.periods(torch.from_numpy(w), torch.from_numpy(n), 600).numpy()
+    assert np.array_equal(fused_F.view(np.int64), release.view(np.int64))
+    h = Hyper()
+    for lo in range(0, len(w), 1_000_000):
+        ww = torch.from_numpy(w[lo:lo + 1_000_000])
+        k = len(ww)
+        z = torch.zeros(k, dtype=torch.float64)
+        F, *_ = improvised_gates(torch.ones(k, dtype=torch.bool), torch.full((k,), 30), torch.from_numpy(n[lo:lo + k]),
+                                 ww, z, torch.zeros(k, dtype=torch.bool),
+                                 torch.zeros(k, 5, dtype=torch.float64),
+                                 torch.zeros(k, 10, dtype=torch.float64), z, z + 600, h)
+        assert np.array_equal(F.numpy().view(np.int64), release[lo:lo + k].view(np.int64))
+    first = np.floor(release) + 1  # the first counter value with counter > F (F >= 0)
+    other = 600 * (1 - R)
+    assert (other != release).sum() > 100_000
+    assert (np.floor(other) + 1 != first).sum() > 1000  # 8,220 of them fire a move early
+    assert (np.floor(2 * other) + 1 != np.floor(2 * release) + 1).sum() > 0  # the slow period
+
+
+def test_the_periods_function_is_the_releases_order():
+    assert period(74 / 150, 600) == 304.0 and 600 * (1 - 74 / 150) < 304.0
+    assert period(torch.tensor([74 / 150], dtype=torch.float64), 600).item() == 304.0

@@ -40,7 +40,7 @@ from .cli_study import add_study_commands
 from .core import render_ascii
 from .ground_truth import ground_truth
 from .hyper import EXPLORATIONS, LOG_COLUMN, RELEASE_SEEDS, SYNCS, Hyper, RunSpec
-from .release_log import format_updates, read_log, replay_sync
+from .release_log import agreement, format_updates, read_log, read_log_syncs, replay_sync
 from .results import CheckpointError, run_dir
 from .reward import RewardConfig, exposure_field
 from .runner import train_runs
@@ -262,11 +262,20 @@ def cmd_replay_sync(args) -> int:
     hyper = _hyper(args)
     try:
         updates = replay_sync(read_log(args.log), hyper, args.sync)
+        logged = read_log_syncs(args.log) if _has_syncs(args.log) else None
     except ValueError as e:
         msg = str(e)
         raise UsageError(msg if msg.startswith(str(args.log)) else f"{args.log}: {msg}") from None
     print(format_updates(updates), end="")
+    if logged is not None:
+        print(f"{args.log}: {agreement(updates, logged)}", file=sys.stderr)
     return 0
+
+
+def _has_syncs(path) -> bool:
+    with open(path, encoding="utf-8") as f:
+        header = next((ln for ln in f if not ln.startswith("#")), "")
+    return "syncs" in [c.strip() for c in header.split(",")]
 
 
 def cmd_train_batch(args) -> int:
@@ -372,7 +381,9 @@ def build_parser() -> argparse.ArgumentParser:
         "replay-sync", help="replay Algorithm 2 over a training log (the release's format)",
         description="Run the trainer's Algorithm 2 rules (and win history) over the episodes "
         "of LOG (CSV: episode, outcome W/L/WL, moves; other columns ignored) and print one "
-        "CSV row per target update: episode,kind,F,unsynced.")
+        "CSV row per target update: episode,kind,F,unsynced. Where LOG has the release's "
+        "syncs column (kind:win_fraction:F:counter per update, joined by ;), one line on "
+        "stderr says how many of its updates ours repeat and where the first differs.")
     p.add_argument("log", metavar="LOG.csv")
     p.add_argument("--sync", choices=SYNCS, default="improvised",
                    help="the update rule replayed (default improvised)")

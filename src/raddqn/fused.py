@@ -51,7 +51,7 @@ from .replay import key_dtype
 from .train import Trainer
 
 __all__ = ["FusedTrainer", "STEPS", "fused_step_problem", "resolve_step", "make_trainer",
-           "load_library", "library_variant", "build_info", "gemm", "FLAGS"]
+           "load_library", "library_variant", "build_info", "gemm", "periods", "FLAGS"]
 
 STEPS = ("auto", "fused", "reference")  #: the trainer's step: fused where it can, or one
 FLAGS = ("-O3", "-march=native", "-ffp-contract=off", "-mprefer-vector-width=512", "-fopenmp",
@@ -199,6 +199,8 @@ def _open(path: Path) -> ctypes.CDLL:
         getattr(lib, f).restype = ctypes.c_int64
     lib.raddqn_gemm.restype = None
     lib.raddqn_gemm.argtypes = [_I, _I, _I, _P, _P, _P]
+    lib.raddqn_periods.restype = None
+    lib.raddqn_periods.argtypes = [_I, _P, _P, _F, _P]
     if lib.raddqn_batch_size() != ctypes.sizeof(_Batch):
         raise RuntimeError("the compiled Batch and raddqn.fused._Batch differ")
     return lib
@@ -217,6 +219,16 @@ def build_info(lib: ctypes.CDLL | None = None) -> dict:
     lib = lib or load_library()
     return {"vector_width": int(lib.raddqn_vector_width()),
             "hardware_fma": bool(lib.raddqn_hardware_fma())}
+
+
+def periods(wins: torch.Tensor, entries: torch.Tensor, sync_every: float) -> torch.Tensor:
+    """Algorithm 2's period F of each win fraction ``wins / entries``, as the compiled step
+    computes it at an episode end (:func:`raddqn.sync.period` is the Python one)."""
+    w, e = wins.long().contiguous(), entries.long().contiguous()
+    out = torch.empty(len(w), dtype=torch.float64)
+    load_library().raddqn_periods(len(w), w.data_ptr(), e.data_ptr(), float(sync_every),
+                                  out.data_ptr())
+    return out
 
 
 def gemm(a: torch.Tensor, b: torch.Tensor, lib: ctypes.CDLL | None = None) -> torch.Tensor:

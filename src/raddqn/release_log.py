@@ -28,7 +28,7 @@ from .hyper import SYNCS, Hyper
 from .sync import improvised_gates, sync_decision, sync_now
 
 __all__ = ["OUTCOMES", "Episode", "Update", "read_log", "read_log_syncs", "replay_sync",
-           "format_updates"]
+           "format_updates", "same_update", "agreement"]
 
 OUTCOMES = ("W", "L", "WL")
 _COLUMNS = ("episode", "outcome", "moves")
@@ -160,6 +160,30 @@ def _check_moves(episodes: list[Episode], h: Hyper) -> None:
                              f"moves, got {e.moves}")
         if e.outcome == "W" and e.moves == last and h.win_history == "release":
             raise ValueError(f"episode {e.episode}: a win on move {last} is logged as WL")
+
+
+def same_update(a: Update, b: Update) -> bool:
+    """Two updates agree: the same episode, kind and counter, F within 1e-6 (a log prints F
+    with few digits)."""
+    return (a.episode, a.kind, a.unsynced) == (b.episode, b.kind, b.unsynced) and abs(
+        a.F - b.F) <= 1e-6
+
+
+def agreement(ours: list[Update], logged: list[Update]) -> str:
+    """One line: how many of a log's own target updates ours repeat, position by position,
+    and the first that differs."""
+    n = sum(same_update(a, b) for a, b in zip(ours, logged, strict=False))
+    line = f"agrees with {n} of the log's {len(logged)} target updates"
+    if len(ours) != len(logged):
+        line += f" (ours: {len(ours)})"
+    first = next((i for i, (a, b) in enumerate(zip(ours, logged, strict=False))
+                  if not same_update(a, b)), min(len(ours), len(logged)))
+    if n < max(len(ours), len(logged)):
+        def say(u):
+            return "none" if u is None else f"{u.kind} F {u.F:g} counter {u.unsynced} (episode {u.episode})"
+        at = lambda xs: xs[first] if first < len(xs) else None  # noqa: E731
+        line += f"; first difference: update {first + 1}, log {say(at(logged))}, ours {say(at(ours))}"
+    return line
 
 
 def format_updates(updates: list[Update]) -> str:

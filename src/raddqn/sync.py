@@ -3,8 +3,9 @@ per-run tensors (each unit-tested on its own).
 
 ``S_v`` (vanilla) copies the online network into the target network every ``sync_every`` (600,
 Table I) moves. ``S_improv`` (improvised) makes the period depend on the agent's performance:
-with R the win fraction, F = S_f (1 - R); a *fast* update once the move counter passes F when the
-agent is improving, a *slow* one once it passes uf F otherwise. The branches are the release's
+with R the win fraction, F = S_f (1 - R) (computed in the release's order, :func:`period`); a
+*fast* update once the move counter passes F when the agent is improving, a *slow* one once it
+passes uf F otherwise. The branches are the release's
 (W < 5, W > 5 and its W = 5 quirk) and F is recomputed rather than compounded by default:
 ``docs/fidelity.md``, rows "S_f in Algorithm 2", "improvised branches", "Case V slowness".
 
@@ -19,7 +20,17 @@ import torch
 
 from .hyper import Hyper
 
-__all__ = ["sync_decision", "improvised_gates", "sync_now"]
+__all__ = ["sync_decision", "improvised_gates", "sync_now", "period"]
+
+
+def period(win_fraction, sync_every):
+    """Algorithm 2's period F = S_f (1 - R), computed as the release computes it:
+    ``600 - 600 * R`` in floats (a product, then a difference, each rounded), not
+    ``600 * (1 - R)``, which rounds otherwise where F is a whole number (R = 74/150 gives 304.0
+    one way and 303.99999999999994 the other, and "counter > F" would fire a move early). The
+    slow period is ``slowness * F`` of this F. One expression per language: this one (torch
+    float64 or Python floats) and ``period`` in ``csrc/fused_step.cpp``."""
+    return sync_every - sync_every * win_fraction
 
 
 def sync_decision(unsynced, improv, episodes_done, entries, wins, rwf, rwf_new_max, win_steps,
@@ -52,7 +63,7 @@ def improvised_gates(improv, episodes_done, entries, wins, rwf, rwf_new_max, win
         sf = torch.where(active, sf * (1 - R), sf)
         F = sf
     else:
-        F = h.sync_every * (1 - R)
+        F = period(R, h.sync_every)
     go = active & (rwf < 1)
     last_wins = win_steps.mean(1)
     older = (steps_total - steps_hist.sum(1)) / (

@@ -648,6 +648,11 @@ bool run_move(const Batch& b, const Tick& tk, int64_t lane, Scratch& s, Clock& c
 // --- episode ends (raddqn.train.Trainer._end_episodes, raddqn.history, Algorithm 1's gate,
 // Algorithm 2's gates, the epsilon schedule), for one lane
 
+// R, the win fraction of Algorithms 1 and 2 (raddqn.history): wins over entries (at least 1)
+inline double win_fraction(int64_t wins, int64_t entries) {
+  return (double)wins / (double)std::max<int64_t>(entries, 1);
+}
+
 template <typename T>
 void push(T* hist, int64_t n, T value) {  // raddqn.history._push: oldest first
   for (int64_t i = 0; i + 1 < n; i++) hist[i] = hist[i + 1];
@@ -659,7 +664,7 @@ struct History {  // one lane's view of raddqn.history.WinHistory
   int64_t lane;
   int64_t& entries() const { return b.entries[lane]; }
   int64_t& wins() const { return b.wins[lane]; }
-  double fraction() const { return (double)wins() / (double)std::max<int64_t>(entries(), 1); }
+  double fraction() const { return win_fraction(wins(), entries()); }
   void append_fraction(double v) const {  // raddqn.history._append_fraction
     b.rwf[lane] = v;
     b.rwf_new_max[lane] = v > b.rwf_best[lane];
@@ -691,12 +696,19 @@ bool conversion_allowed(const Batch& b, int64_t lane) {
   return e == 1 || (e == 2 && gate);
 }
 
+// Algorithm 2's period F (raddqn.sync.period): 600 - 600 * R in the release's order, a product
+// and then a difference, each rounded (not 600 * (1 - R), which rounds otherwise where F is a
+// whole number; -ffp-contract=off keeps the two roundings apart)
+inline double period(double win_fraction, double sync_every) {
+  return sync_every - sync_every * win_fraction;
+}
+
 // raddqn.sync.improvised_gates (S_f not compounded)
 void improvised_gates(const Batch& b, int64_t lane) {
   const bool active = b.improv[lane] && b.ep[lane] > b.improv_min_episodes;
   const int64_t entries = b.entries[lane], wins = b.wins[lane];
-  const double R = (double)wins / (double)std::max<int64_t>(entries, 1);
-  b.sync_F[lane] = b.sync_every * (1 - R);
+  const double R = win_fraction(wins, entries);
+  b.sync_F[lane] = period(R, b.sync_every);
   const bool go = active && b.rwf[lane] < 1;
   const double last_wins = mean(b.win_steps + lane * b.improv_last_wins, b.improv_last_wins);
   double recent = 0;
@@ -788,6 +800,14 @@ void raddqn_run(const Batch* bp) {
 #pragma omp for schedule(dynamic, 1)
     for (int64_t lane = 0; lane < b.R; lane++) run_lane(b, lane, s);
   }
+}
+
+// Algorithm 2's period of each of n win fractions wins[i] / entries[i] (max 1), as the trainer
+// computes it at an episode end, for tests against the release's (tests/test_sync.py).
+void raddqn_periods(int64_t n, const int64_t* wins, const int64_t* entries, double sync_every,
+                    double* out) {
+  for (int64_t i = 0; i < n; i++)
+    out[i] = period(win_fraction(wins[i], entries[i]), sync_every);
 }
 
 // C (m x n) = A (m x k) B (k x n), all row-major: the step's matrix product, for tests that a
