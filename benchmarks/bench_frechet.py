@@ -1,4 +1,4 @@
-"""Time :func:`raddqn.metrics.frechet_many` on many random-walk trajectories (not a test).
+"""Time :func:`raddqn.study.metrics.frechet_many` on many random-walk trajectories (not a test).
 
 Run: ``python benchmarks/bench_frechet.py [--n 200000] [--seed 0]``. Trajectories are random
 walks of 5 to 32 cells on the 10 x 10 grid with the 8 moves (clipped at the walls), stored as
@@ -13,8 +13,8 @@ import time
 
 import numpy as np
 
-from raddqn.core import ACTIONS
-from raddqn.metrics import frechet, frechet_many
+from raddqn.study.metrics import frechet, frechet_many
+from raddqn.world.core import ACTIONS
 
 
 def random_walks(n_paths: int, seed: int, grid: int = 10) -> list[list[tuple[int, int]]]:

@@ -29,9 +29,9 @@ import time
 import numpy as np
 import torch
 
-from raddqn.greedy import greedy_path
-from raddqn.hyper import EXPLORATIONS, LOG_COLUMN, RELEASE_SEEDS, SYNCS, Hyper, RunSpec
-from raddqn.runner import train_runs
+from raddqn.agent.greedy import greedy_path
+from raddqn.agent.hyper import EXPLORATIONS, LOG_COLUMN, RELEASE_SEEDS, SYNCS, Hyper, RunSpec
+from raddqn.agent.runner import train_runs
 
 SYNC_COLUMNS = [LOG_COLUMN[k] for k in ("sync_fast", "sync_slow", "sync_regular")]
 

@@ -47,10 +47,10 @@ cases:
       two cells below S = (0, 9); two ordinary sources (5) sit on the left wall at (0, 4) and
       by the bottom-left corner at (1, 0), so the low-exposure zone is the right half (the mean
       exposure within two cells of S is about 15 times that within two cells of E). Among the
-      layouts of this kind screened with raddqn.ground_truth and one training run each (seed
+      layouts of this kind screened with raddqn.world.ground_truth and one training run each (seed
       3007; see the README), this one came closest to Table II's Case III (vanilla -0.54,
       restricted 0.18 against the paper's -0.48, 0.13); the 30-run grid then confirmed it.
-      Checked with raddqn.ground_truth: the Dijkstra path steps first to (1, 9), the neighbour
+      Checked with raddqn.world.ground_truth: the Dijkstra path steps first to (1, 9), the neighbour
       of S farthest from S1, then gets steadily farther from S1 along the top wall and down
       the diagonal to the right wall (12 moves).
 
@@ -69,10 +69,10 @@ cases:
       not converge (Table II: DNC), its agent stuck in the zone it has explored. Three ordinary
       sources (5) sit in the bottom-right quadrant round E (the mean exposure over the free
       cells within two cells of E is about 18 times that near S). Among the layouts of this
-      kind screened with raddqn.ground_truth and one training run each (seed 3007; see the
+      kind screened with raddqn.world.ground_truth and one training run each (seed 3007; see the
       README), this one reproduced Table II's pattern: vanilla about -0.4, partial converging,
       restricted not converging; the 30-run grid then confirmed it. Checked with
-      raddqn.ground_truth: the Dijkstra path runs along the top wall, turns down the
+      raddqn.world.ground_truth: the Dijkstra path runs along the top wall, turns down the
       diagonal at (5, 9) and down the right wall at (9, 5) (two changes of heading), away from
       the straight S-E diagonal; the exact optimum of the agent's discounted objective exits
       (13 moves), so lingering near S is a failure to learn, not a better policy.
@@ -90,7 +90,7 @@ cases:
       reflection (x, y) -> (9 - y, 9 - x) about the S-E diagonal x + y = 9, which fixes S and E:
       S1 lies on that diagonal and blocks it, S2 and S3 are each other's mirror image, so every
       optimal path has a mirrored twin of equal exposure and length. Checked with
-      raddqn.ground_truth: exactly two minimum-exposure paths, 12 moves each, one down the left
+      raddqn.world.ground_truth: exactly two minimum-exposure paths, 12 moves each, one down the left
       wall and along the bottom, its mirror along the top wall and down the right.
 
   v1:

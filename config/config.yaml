@@ -2,7 +2,7 @@
 # job runs). `snakemake --cores 2 all` trains every case x exploration x sync x seed and builds
 # Table II, the paper comparison and the figures from them. config/README.md lists every key.
 #
-# The study's design has one home, the raddqn package (raddqn.study, raddqn.hyper), and this
+# The study's design has one home, the raddqn package (raddqn.study.defaults, raddqn.agent.hyper), and this
 # file sets only what is the workflow's own. Every key below may also be set here or with
 # --config (e.g. `--config episodes=300 'seeds=[1, 2]'`); when left out it is the paper's:
 #   cases            the paper's eight: case1-case5 (Cases I-V) and v1-v3 (V1-V3)
@@ -22,7 +22,7 @@
 cases_file: config/cases.yaml   # the scenario catalogue
 results: results                # root of everything the workflow writes
 
-# Hyperparameters: fields of raddqn.hyper.Hyper; anything not given keeps its default, which
+# Hyperparameters: fields of raddqn.agent.hyper.Hyper; anything not given keeps its default, which
 # is the paper's Table I and the release's behaviour (lr 0.001, gamma 0.9, minibatch 30,
 # replay 2000, S_f 600, ...). Example of the paper's readings:
 #   hyper: {peek_test: paper, compound_sf: true, reward_mode: paper}

@@ -29,7 +29,7 @@ properties:
     uniqueItems: true
     items: {type: integer, minimum: 0, maximum: 18446744073709551615}
   episodes: {type: integer, minimum: 1}
-  hyper: {type: object, description: "raddqn.train.Hyper fields (checked by the trainer's own rules)"}
+  hyper: {type: object, description: "raddqn.agent.train.Hyper fields (checked by the trainer's own rules)"}
   case_hyper:
     type: object
     additionalProperties: {type: object}

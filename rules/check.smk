@@ -1,5 +1,5 @@
 # Checks: the CI check (reduced grid vs committed references: exact on a machine with an
-# exact reference, statistical elsewhere; raddqn.check) and the
+# exact reference, statistical elsewhere; raddqn.study.check) and the
 # paper check (the full grid's Table II vs the paper's). Both print their table; neither has
 # an output file, so each runs every time it is asked for.
 

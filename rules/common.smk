@@ -1,7 +1,7 @@
 # Shared helpers: config checks, the run grid, run directories and the training groups.
 #
 # The workflow runs in the environment that holds the raddqn package (the README's set-up line
-# installs both); every default of the study comes from the package (raddqn.study), so that no
+# installs both); every default of the study comes from the package (raddqn.study.defaults), so that no
 # value is typed twice.
 
 import json
@@ -14,10 +14,10 @@ import yaml
 from snakemake.utils import validate
 
 try:
-    from raddqn.bundle import BundleError, verify as verify_bundle
-    from raddqn.cases import get_case
-    from raddqn.hyper import Hyper
-    from raddqn.study import workflow_defaults
+    from raddqn.study.bundle import BundleError, verify as verify_bundle
+    from raddqn.world.cases import get_case
+    from raddqn.agent.hyper import Hyper
+    from raddqn.study.defaults import workflow_defaults
 except ImportError as e:
     sys.exit(f"config error: the workflow needs the raddqn package importable ({e}); "
              "install it with `pip install -e .` in the environment that runs snakemake")
@@ -50,7 +50,7 @@ def _source(field, reason=""):
             if isinstance(d, dict) and key in d:
                 return f
         if key in workflow_defaults():
-            return "raddqn.study (the package's default)"
+            return "raddqn.study.defaults (the package's default)"
     return CONFIG_FILES[-1]
 
 
@@ -134,7 +134,7 @@ def case_hyper(case):
 
 
 def case_hyperparameters(case):
-    """The case's runs' raddqn.hyper.Hyper (checked below, before any job)."""
+    """The case's runs' raddqn.agent.hyper.Hyper (checked below, before any job)."""
     return Hyper.from_dict(case_hyper(case))
 
 
@@ -157,7 +157,7 @@ def _layout(d):
 for _c in CASES:
     try:
         _want = _layout(get_case(_c, config["cases_file"]).to_dict())
-    except ValueError as e:  # raddqn.cases.CaseError: already "file: case 'id': field: why"
+    except ValueError as e:  # raddqn.world.cases.CaseError: already "file: case 'id': field: why"
         sys.exit(f"config error: {e}")
     for _p in sorted(Path(ROOT, "runs", _c).glob("*/seed*/run.json")):
         try:
@@ -172,7 +172,7 @@ for _c in CASES:
 
 # -- the published bundle (config `published`, profiles/published) ------------------------
 # When set, the figures, tables, paper comparison and report read the committed results from
-# the bundle (raddqn.bundle), checked against its manifest here, and nothing is trained.
+# the bundle (raddqn.study.bundle), checked against its manifest here, and nothing is trained.
 PUBLISHED = (config.get("published") or "").rstrip("/") or None
 FIGURES_DIR = config["figures_dir"].rstrip("/")
 if PUBLISHED:
@@ -273,7 +273,7 @@ def train_minutes(wc, attempt):
 
 
 # -- figures (rules/figures.smk) -----------------------------------------------------------
-from raddqn.figures import FIGURES as _FIGURE_TABLE, caption as _caption
+from raddqn.study.figures import FIGURES as _FIGURE_TABLE, caption as _caption
 
 # figure -> the cases it shows
 FIGURE_CASES = {name: cases for name, (cases, _draw) in _FIGURE_TABLE.items()}

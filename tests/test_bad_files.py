@@ -6,8 +6,8 @@ import shutil
 
 import pytest
 
+from raddqn.agent.run_files import CHECKPOINT
 from raddqn.cli import main
-from raddqn.results import CHECKPOINT
 
 
 @pytest.fixture(scope="module")
@@ -63,8 +63,8 @@ def test_a_truncated_checkpoint_is_named_and_nothing_trains(tmp_path, capsys):
     class Stop(Exception):
         pass
 
-    from raddqn.hyper import Hyper, RunSpec
-    from raddqn.runner import train_runs
+    from raddqn.agent.hyper import Hyper, RunSpec
+    from raddqn.agent.runner import train_runs
 
     def stop(tr):
         if (d / CHECKPOINT).exists():

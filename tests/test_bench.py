@@ -62,8 +62,8 @@ def test_grouped_benchmark_same_work_one_after_another_or_in_parallel():
     import contextlib
     import io
 
-    from raddqn.bench import _grouped_row
-    from raddqn.hyper import Hyper, RunSpec
+    from raddqn.agent.hyper import Hyper, RunSpec
+    from raddqn.cli.speed import _grouped_row
 
     specs = [RunSpec("case1", "vanilla", "vanilla", 1), RunSpec("release", "partial", "vanilla", 2),
              RunSpec("case2", "restricted", "improvised", 3)]

@@ -1,4 +1,4 @@
-"""The published bundle (raddqn.bundle), the figures' source data (raddqn.figure_data) and the
+"""The published bundle (raddqn.study.bundle), the figures' source data (raddqn.study.figure_data) and the
 published profile that redraws everything from the bundle without training."""
 
 import contextlib
@@ -18,12 +18,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from raddqn.bundle import BundleError, make_bundle, verify
+from raddqn.agent.hyper import VARIANTS
 from raddqn.cli import main
-from raddqn.figure_data import COLUMNS, figure_data, write_figure_data
-from raddqn.figures import FIGURES, Results, draw, fig3
-from raddqn.hyper import VARIANTS
-from raddqn.stats import moving_average
+from raddqn.study.bundle import BundleError, make_bundle, verify
+from raddqn.study.figure_data import COLUMNS, figure_data, write_figure_data
+from raddqn.study.figures import FIGURES, Results, draw, fig3
+from raddqn.study.stats import moving_average
 
 matplotlib.use("Agg")
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from raddqn.cases import Case, CaseError, Source, case_from_dict, get_case, load_catalogue
+from raddqn.world.cases import Case, CaseError, Source, case_from_dict, get_case, load_catalogue
 
 REPO = Path(__file__).resolve().parents[1]
 CATALOGUE = REPO / "config" / "cases.yaml"

@@ -1,5 +1,5 @@
-"""The CI check (raddqn.check): exact and statistical modes, and its power pipeline
-(raddqn.power) on a tiny grid."""
+"""The CI check (raddqn.study.check): exact and statistical modes, and its power pipeline
+(raddqn.study.power) on a tiny grid."""
 
 import json
 import math
@@ -8,8 +8,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from raddqn import power
-from raddqn.check import (
+from raddqn.agent.fingerprint import FIELDS, fingerprint_id, machine_fingerprint
+from raddqn.cli import main
+from raddqn.study import power
+from raddqn.study.check import (
     METRICS,
     check_exact,
     check_statistical,
@@ -23,8 +25,6 @@ from raddqn.check import (
     write_exact,
     write_statistical,
 )
-from raddqn.cli import main
-from raddqn.fingerprint import FIELDS, fingerprint_id, machine_fingerprint
 
 FP = {"cpu_vendor": "V", "cpu_model": "M", "isa": "avx2", "torch": "2", "threads": 1,
       "step": "fused", "compiler": "c++ 12"}

@@ -20,8 +20,8 @@ import numpy as np
 import pytest
 import torch
 
+from raddqn.agent.run_files import EPISODE_COLUMNS
 from raddqn.cli import main
-from raddqn.results import EPISODE_COLUMNS
 
 IDS = ["case1", "case2", "case3", "case4", "case5", "v1", "v2", "v3", "release"]
 ANTI_DIAGONAL = [[x, 9 - x] for x in range(10)]
@@ -180,7 +180,7 @@ def test_show_custom_case(run_main, custom_cases):
 
 # -- ground-truth --------------------------------------------------------------------------
 def test_ground_truth_json(tmp_path):
-    pytest.importorskip("raddqn.ground_truth")
+    pytest.importorskip("raddqn.world.ground_truth")
     r = cli("ground-truth", "case1", "--json", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     gt = json.loads(r.stdout)
@@ -199,7 +199,7 @@ def test_ground_truth_json(tmp_path):
 
 
 def test_ground_truth_text(run_main):
-    pytest.importorskip("raddqn.ground_truth")
+    pytest.importorskip("raddqn.world.ground_truth")
     rc, out, err = run_main("ground-truth", "case1")
     assert (rc, err) == (0, "")
     assert "Dijkstra" in out and str(ANTI_DIAGONAL) in out
@@ -215,7 +215,7 @@ def test_unknown_case_subprocess(tmp_path):
 
 
 def test_unknown_case_ground_truth(run_main):
-    pytest.importorskip("raddqn.ground_truth")
+    pytest.importorskip("raddqn.world.ground_truth")
     assert_usage_error(*run_main("ground-truth", "nope"), "nope", "unknown case")
 
 
@@ -241,7 +241,7 @@ def test_bad_catalogue_subprocess(tmp_path, bad_cases):
 @pytest.mark.parametrize("cmd", ["cases", "show", "ground-truth", "train", "train-batch"])
 def test_bad_catalogue(run_main, tmp_path, bad_cases, cmd):
     if cmd == "ground-truth":
-        pytest.importorskip("raddqn.ground_truth")
+        pytest.importorskip("raddqn.world.ground_truth")
     run = tmp_path / "run"
     argv = {"cases": ["cases"], "show": ["show", "mine"], "ground-truth": ["ground-truth", "mine"],
             "train": ["train", "--case", "mine", "--exploration", "vanilla", "--sync",
@@ -514,7 +514,7 @@ def test_subcommand_help(capsys, cmd, opts):
 @pytest.mark.parametrize("n", ["-1", "0", "nan", "inf"])
 def test_ground_truth_bad_n(run_main, n):
     """RewardConfig's ValueError used to escape cmd_ground_truth as a traceback (exit 1)."""
-    pytest.importorskip("raddqn.ground_truth")
+    pytest.importorskip("raddqn.world.ground_truth")
     assert_usage_error(*run_main("ground-truth", "case1", f"--n={n}"), "--n")
 
 

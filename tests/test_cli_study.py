@@ -89,9 +89,9 @@ def test_bad_input_is_one_line(argv, needle, capsys, tmp_path, monkeypatch):
 
 
 def test_progress_reports_complete_running_and_checkpointed_runs(tiny, tmp_path, capsys):
-    import raddqn.results as rio
-    from raddqn.hyper import Hyper, RunSpec
-    from raddqn.runner import train_runs
+    import raddqn.agent.run_files as rio
+    from raddqn.agent.hyper import Hyper, RunSpec
+    from raddqn.agent.runner import train_runs
 
     class Kill(Exception):
         pass
@@ -123,9 +123,9 @@ def test_progress_reports_complete_running_and_checkpointed_runs(tiny, tmp_path,
 
 
 def test_progress_notes_follow_training_and_vanish_when_complete(tmp_path, capsys):
-    import raddqn.results as rio
-    from raddqn.hyper import Hyper, RunSpec
-    from raddqn.runner import train_runs
+    import raddqn.agent.run_files as rio
+    from raddqn.agent.hyper import Hyper, RunSpec
+    from raddqn.agent.runner import train_runs
 
     d = tmp_path / "runs/case1/vanilla-vanilla/seed5"
     seen = []

@@ -7,7 +7,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from raddqn.compare import (
+from raddqn.agent.hyper import VARIANTS, variant_label
+from raddqn.study.compare import (
     beats_vanilla,
     claims,
     compare_cells,
@@ -21,8 +22,7 @@ from raddqn.compare import (
     vanilla_fails,
     verdict,
 )
-from raddqn.hyper import VARIANTS, variant_label
-from raddqn.tables import best_variants, fmt, table2, to_markdown
+from raddqn.study.tables import best_variants, fmt, table2, to_markdown
 
 DIAG = [[i, 9 - i] for i in range(10)]
 

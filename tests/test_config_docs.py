@@ -6,7 +6,7 @@ from pathlib import Path
 
 import yaml
 
-from raddqn.study import workflow_defaults
+from raddqn.study.defaults import workflow_defaults
 
 REPO = Path(__file__).resolve().parents[1]
 

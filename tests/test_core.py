@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import torch
 
-from raddqn.cases import case_from_dict, get_case
-from raddqn.core import (
+from raddqn.world.cases import case_from_dict, get_case
+from raddqn.world.core import (
     ACTIONS,
     FAIL_DEAD_END,
     FAIL_MOVE_LIMIT,
@@ -15,8 +15,8 @@ from raddqn.core import (
     GridBatch,
     neighbour_table,
 )
-from raddqn.env import RadGridEnv
-from raddqn.reward import RewardConfig
+from raddqn.world.env import RadGridEnv
+from raddqn.world.reward import RewardConfig
 
 THREE = ("v1", "v2", "v3")
 

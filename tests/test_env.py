@@ -1,7 +1,7 @@
 """``RadGrid-v0``: registration, API conformance, moves, rewards, episode end, noise, render.
 
 Expected rewards and exposures are computed by hand in this file (inverse-square law written
-out), not read from :mod:`raddqn.reward`.
+out), not read from :mod:`raddqn.world.reward`.
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import raddqn  # noqa: F401  (registers RadGrid-v0)
-from raddqn.core import ACTION_NAMES, ACTIONS
-from raddqn.env import RadGridEnv
+from raddqn.world.core import ACTION_NAMES, ACTIONS
+from raddqn.world.env import RadGridEnv
 
 # case1 of config/cases.yaml, written out: N = 10, S = (0, 9), E = (9, 0), two sources of 5.
 N = 10

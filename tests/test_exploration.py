@@ -1,4 +1,4 @@
-"""Paper Algorithm 1 (raddqn.exploration): each rule on hand-built situations."""
+"""Paper Algorithm 1 (raddqn.agent.exploration): each rule on hand-built situations."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from raddqn.exploration import (
+from raddqn.agent.exploration import (
     choose_action,
     conversion,
     conversion_allowed,
@@ -14,7 +14,7 @@ from raddqn.exploration import (
     next_epsilon,
     random_valid,
 )
-from raddqn.hyper import Hyper
+from raddqn.agent.hyper import Hyper
 
 H = Hyper()
 T, F_ = True, False

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from raddqn.cli import main
-from raddqn.fidelity import COLUMNS, load_fidelity, to_csv, to_markdown
+from raddqn.study.fidelity import COLUMNS, load_fidelity, to_csv, to_markdown
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -32,7 +32,7 @@ def test_rendered_tables_hold_every_row_and_mark_empty_cells():
 def test_every_fidelity_row_the_code_points_at_exists():
     aspects = {r["aspect"] for r in load_fidelity()}
     named = set()
-    for p in (REPO / "src/raddqn").glob("*.py"):
+    for p in (REPO / "src/raddqn").rglob("*.py"):
         text = re.sub(r"\s+", " ", p.read_text(encoding="utf-8"))
         for m in re.finditer(r"docs/fidelity\.md``?,? rows? ((?:\"[^\"]+\"(?:, )?)+)", text):
             named |= set(re.findall(r"\"([^\"]+)\"", m.group(1)))
@@ -42,7 +42,7 @@ def test_every_fidelity_row_the_code_points_at_exists():
 
 def test_algorithm_files_open_with_their_algorithm():
     for name, opening in (("exploration", "Paper Algorithm 1"), ("sync", "Paper Algorithm 2")):
-        doc = (REPO / f"src/raddqn/{name}.py").read_text(encoding="utf-8")
+        doc = (REPO / f"src/raddqn/agent/{name}.py").read_text(encoding="utf-8")
         assert doc.startswith(f'"""{opening}'), name
         assert "docs/fidelity.md" in doc.split('"""')[1], name
 

@@ -11,9 +11,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from raddqn.agent.hyper import VARIANTS, variant_label
 from raddqn.cli import main
-from raddqn.figures import ALL, FIGURES, Results, _best_variant, _turns, optimality_gap
-from raddqn.hyper import VARIANTS, variant_label
+from raddqn.study.figures import ALL, FIGURES, Results, _best_variant, _turns, optimality_gap
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -117,7 +117,7 @@ def _titles(fig):
 
 
 def test_single_variant_figures_show_the_best_converged_variant_and_say_so(tree):
-    from raddqn.figures import fig5, fig6
+    from raddqn.study.figures import fig5, fig6
 
     R = Results(tree, window=5)
     for cid in ("case3", "v1"):
@@ -135,7 +135,7 @@ def test_single_variant_figures_show_the_best_converged_variant_and_say_so(tree)
 
 
 def test_compare_figures_dash_improvised_sync_and_mark_dnc(tree):
-    from raddqn.figures import compare_winmoves
+    from raddqn.study.figures import compare_winmoves
 
     R = Results(tree, window=5)
     fig = compare_winmoves(R, ["case1"])
@@ -155,7 +155,7 @@ def test_compare_figures_dash_improvised_sync_and_mark_dnc(tree):
 
 
 def test_case_v_frechet_figure_draws_each_tied_path(tree):
-    from raddqn.figures import frechet_fig
+    from raddqn.study.figures import frechet_fig
 
     eps = pd.read_csv(tree / "summary" / "case5" / "episodes.csv.gz")
     assert {"frechet_path1", "frechet_path2"} <= set(eps.columns)
@@ -169,9 +169,9 @@ def test_case_v_frechet_figure_draws_each_tied_path(tree):
 
 
 def test_an_empty_panel_says_why(tree):
-    from raddqn.figures import _winsteps
+    from raddqn.study.figures import _winsteps
 
-    plt = __import__("raddqn.figures", fromlist=["_plt"])._plt()
+    plt = __import__("raddqn.study.figures", fromlist=["_plt"])._plt()
     fig, ax = plt.subplots()
     ep = pd.read_csv(tree / "summary" / "case1" / "episodes.csv.gz").assign(win=0)
     _winsteps(ax, ep, Results(tree).gt("case1"), 5)

@@ -1,4 +1,4 @@
-"""The fused training step (raddqn.fused) against the reference step (raddqn.train).
+"""The fused training step (raddqn.agent.fused) against the reference step (raddqn.agent.train).
 
 The guarantees of the reference hold for the fused step on their own (reproducible, batch- and
 thread-independent, resumable: tests/test_train.py runs those tests with both steps); here,
@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 import torch
 
-from raddqn import fused
-from raddqn.greedy import greedy_path
-from raddqn.hyper import LOG_COLUMN, VARIANTS, Hyper, RunSpec
-from raddqn.runner import train_runs
-from raddqn.train import Trainer
+from raddqn.agent import fused
+from raddqn.agent.greedy import greedy_path
+from raddqn.agent.hyper import LOG_COLUMN, VARIANTS, Hyper, RunSpec
+from raddqn.agent.runner import train_runs
+from raddqn.agent.train import Trainer
 
 C = LOG_COLUMN
 
@@ -145,7 +145,7 @@ def test_a_checkpoint_holds_every_target_value():
     assert not after.isnan().any() and torch.equal(after[~pending], kept)
     # eager: the target network on the stored next states
     vT = tr.mlp.views([t[:1] for t in tr.P_target])
-    from raddqn.qnet import forward
+    from raddqn.agent.qnet import forward
 
     eager = forward(vT, tr.S2[:1, :tr.count], h.leaky_slope).amax(2)[0]
     assert float((eager - after).abs().max()) < 1e-5

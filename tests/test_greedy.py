@@ -1,4 +1,4 @@
-"""The trained policy's greedy walk and greedy.json (raddqn.greedy)."""
+"""The trained policy's greedy walk and greedy.json (raddqn.agent.greedy)."""
 
 from __future__ import annotations
 
@@ -7,10 +7,10 @@ import json
 import pytest
 import torch
 
-from raddqn.cases import get_case
-from raddqn.greedy import greedy_path, greedy_summary, regreedy
-from raddqn.hyper import Hyper, RunSpec
-from raddqn.runner import train_runs
+from raddqn.agent.greedy import greedy_path, greedy_summary, regreedy
+from raddqn.agent.hyper import Hyper, RunSpec
+from raddqn.agent.runner import train_runs
+from raddqn.world.cases import get_case
 
 
 def _sum_sensing_net(d_in: int) -> dict[str, torch.Tensor]:

@@ -10,10 +10,10 @@ import networkx as nx
 import numpy as np
 import pytest
 
-from raddqn.cases import Case, case_from_dict, load_catalogue
-from raddqn.core import ACTIONS
-from raddqn.ground_truth import dijkstra, graph, ground_truth, optimum
-from raddqn.reward import (
+from raddqn.world.cases import Case, case_from_dict, load_catalogue
+from raddqn.world.core import ACTIONS
+from raddqn.world.ground_truth import dijkstra, graph, ground_truth, optimum
+from raddqn.world.reward import (
     RewardConfig,
     discounted_return,
     exposure_field,

@@ -1,10 +1,10 @@
-"""The win history of Algorithms 1 and 2 (raddqn.history): the release's lag on wins and its
+"""The win history of Algorithms 1 and 2 (raddqn.agent.history): the release's lag on wins and its
 double entry for a win on the last move, against the clean reading, on hand-built episodes."""
 
 import torch
 
-from raddqn.history import empty_history, record_episodes
-from raddqn.hyper import Hyper
+from raddqn.agent.history import empty_history, record_episodes
+from raddqn.agent.hyper import Hyper
 
 REL, CLEAN = Hyper(), Hyper(win_history="clean")
 

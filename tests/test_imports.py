@@ -1,16 +1,45 @@
-"""The package's import graph: no module imports another that imports it back (directly or
-through others), and no module hides an import of the package inside a function."""
+"""The package's import graph: layers (a module imports only from its own layer and the layers
+below it), no module imports another that imports it back (directly or through others), and no
+module hides an import of the package inside a function."""
 
 import ast
 from pathlib import Path
 
+import pytest
+
 PKG = Path(__file__).resolve().parents[1] / "src" / "raddqn"
-MODULES = {p.stem: p for p in PKG.glob("*.py") if p.stem != "__init__"}
+#: the layers, lowest first: the package's own modules (its data files), the world, the
+#: agent, the study, the command line
+LAYERS = ("", "world", "agent", "study", "cli")
 
 
-def _imports(path: Path) -> list[tuple[str, bool]]:
-    """(imported raddqn module, inside a function?) for every import in ``path``."""
+def _name(path: Path) -> str:
+    """A module's dotted name inside the package: "agent.train", "data", "cli" (a package's
+    __init__ is the package)."""
+    parts = list(path.relative_to(PKG).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+MODULES = {_name(p): p for p in PKG.rglob("*.py")}
+
+
+def _resolve(importer: str, is_pkg: bool, level: int, module: str | None) -> str:
+    """The dotted name (inside the package) that a relative or absolute import names."""
+    if level == 0:
+        return (module or "").partition(".")[2] if (module or "").startswith("raddqn") else ""
+    base = importer.split(".") if importer else []
+    if not is_pkg:
+        base = base[:-1]
+    base = base[:len(base) - (level - 1)] if level > 1 else base
+    return ".".join([*base, *([module] if module else [])])
+
+
+def _imports(name: str, path: Path) -> list[tuple[str, bool]]:
+    """(imported module of the package, inside a function?) for every import in ``path``."""
     tree = ast.parse(path.read_text(encoding="utf-8"))
+    is_pkg = path.name == "__init__.py"
     local = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
@@ -18,24 +47,26 @@ def _imports(path: Path) -> list[tuple[str, bool]]:
     out = []
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom):
-            if node.level == 1 or (node.module or "").split(".")[0] == "raddqn":
-                base = node.module if node.level == 1 else (node.module or "").partition(".")[2]
-                if base:
-                    out.append((base.split(".")[0], id(node) in local))
-                else:  # from . import x, y: submodules, or names of the package itself
-                    for a in node.names:
-                        out.append((a.name if a.name in MODULES else "__init__", id(node) in local))
+            if node.level == 0 and not (node.module or "").startswith("raddqn"):
+                continue
+            target = _resolve(name, is_pkg, node.level, node.module)
+            for a in node.names:  # "from . import x": a submodule x, or a name of the package
+                sub = f"{target}.{a.name}" if target else a.name
+                out.append((sub if sub in MODULES else target, id(node) in local))
         elif isinstance(node, ast.Import):
             for a in node.names:
-                parts = a.name.split(".")
-                if parts[0] == "raddqn":
-                    out.append((parts[1] if len(parts) > 1 else "__init__", id(node) in local))
+                if a.name.split(".")[0] == "raddqn":
+                    out.append((a.name.partition(".")[2], id(node) in local))
     return out
 
 
 def _graph() -> dict[str, set[str]]:
-    files = {**MODULES, "__init__": PKG / "__init__.py"}
-    return {name: {m for m, _ in _imports(p) if m != name} for name, p in files.items()}
+    return {name: {m for m, _ in _imports(name, p) if m != name} for name, p in MODULES.items()}
+
+
+def _layer(name: str) -> int:
+    top = name.split(".")[0] if "." in name or name in LAYERS else ""
+    return LAYERS.index(top)
 
 
 def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
@@ -64,24 +95,55 @@ def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
     return None
 
 
+def _upward(graph: dict[str, set[str]]) -> list[str]:
+    """Imports from a lower layer into a higher one (the package's own __init__ exempt: it
+    registers the environment by name only)."""
+    return sorted(f"{a} imports {b}" for a, bs in graph.items() for b in bs
+                  if a and _layer(b) > _layer(a))
+
+
 def test_the_cycle_finder_finds_a_cycle():
     assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": set()}) == ["a", "b", "c", "a"]
     assert _cycle({"a": {"b"}, "b": {"c"}, "c": set()}) is None
 
 
-def test_no_import_cycle_in_the_package():
+def test_the_layer_rule_flags_an_upward_import():
+    assert _upward({"world.env": {"agent.hyper"}, "agent.train": {"world.core"}}) == [
+        "world.env imports agent.hyper"]
+    assert _upward({"cli.main": {"study.tables", "data"}, "data": set()}) == []
+    assert _layer("data") == 0 and _layer("world") == 1 and _layer("cli.speed") == 4
+
+
+def test_the_walk_resolves_relative_and_absolute_imports():
     graph = _graph()
-    assert {"train", "runner", "hyper", "sync", "exploration", "qnet", "cli"} <= set(graph)
-    assert "hyper" in graph["train"] and "train" in graph["runner"]  # the walk sees imports
-    cycle = _cycle(graph)
+    assert {"agent.train", "agent.runner", "agent.hyper", "world.core", "cli.main",
+            "study.tables"} <= set(graph)
+    assert "agent.hyper" in graph["agent.train"] and "agent.train" in graph["agent.runner"]
+    assert "world.core" in graph["agent.train"] and "agent.hyper" in graph["study.tables"]
+    assert "cli.main" in graph["cli"]
+
+
+@pytest.mark.parametrize("layer", LAYERS[1:])
+def test_every_module_lives_in_a_layer(layer):
+    assert any(n.startswith(layer + ".") for n in MODULES), layer
+    assert all(n in LAYERS or "." in n or n == "data" for n in MODULES if n)
+
+
+def test_no_module_imports_from_a_higher_layer():
+    bad = _upward(_graph())
+    assert not bad, bad
+
+
+def test_no_import_cycle_in_the_package():
+    cycle = _cycle(_graph())
     assert cycle is None, "import cycle: " + " -> ".join(cycle)
 
 
 def test_no_module_imports_the_package_inside_a_function():
-    hidden = [f"{name}: raddqn.{m}" for name, p in MODULES.items() for m, local in _imports(p)
-              if local]
+    hidden = [f"{name}: raddqn.{m}" for name, p in MODULES.items() for m, local in
+              _imports(name, p) if local]
     assert not hidden, hidden
 
 
-def test_the_results_module_depends_on_the_run_types_only():
-    assert _graph()["results"] <= {"hyper", "__init__"}
+def test_the_run_files_module_depends_on_the_run_types_only():
+    assert _graph()["agent.run_files"] <= {"agent.hyper", ""}

@@ -48,6 +48,6 @@ def test_the_wheel_works_outside_the_repository(tmp_path):
     assert out.split() == ["(400,)", "3"]
     assert "exploration peek" in _run([str(bin_ / "raddqn"), "fidelity"], work)
     # the fused step's source travels in the wheel and builds from there (a fresh cache)
-    built = _run([str(py), "-c", "from raddqn import fused; print(fused.resolve_step('fused'))"],
+    built = _run([str(py), "-c", "from raddqn.agent import fused; print(fused.resolve_step('fused'))"],
                  work, env_extra={"RADDQN_BUILD_DIR": str(tmp_path / "build")})
     assert built.strip() == "fused" and list((tmp_path / "build").glob("fused_step-*.so"))

@@ -1,4 +1,4 @@
-"""The discrete Fréchet distance (paper section II-D, eq. 3): raddqn.metrics."""
+"""The discrete Fréchet distance (paper section II-D, eq. 3): raddqn.study.metrics."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from frechetdist import frdist
 
-from raddqn.core import ACTIONS
-from raddqn.metrics import frechet, frechet_many
+from raddqn.study.metrics import frechet, frechet_many
+from raddqn.world.core import ACTIONS
 
 
 def _random_walk(rng: np.random.Generator, length: int, grid: int = 10) -> list[tuple[int, int]]:

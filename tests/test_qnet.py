@@ -1,4 +1,4 @@
-"""The batched Q network of section II-B-4 (raddqn.qnet): hand-written backward, Adam, init."""
+"""The batched Q network of section II-B-4 (raddqn.agent.qnet): hand-written backward, Adam, init."""
 
 from __future__ import annotations
 
@@ -7,10 +7,10 @@ import math
 import pytest
 import torch
 
-from raddqn import qnet
-from raddqn.hyper import Hyper, RunSpec
-from raddqn.qnet import MLP, adam_step, mse_grad
-from raddqn.runner import train_runs
+from raddqn.agent import qnet
+from raddqn.agent.hyper import Hyper, RunSpec
+from raddqn.agent.qnet import MLP, adam_step, mse_grad
+from raddqn.agent.runner import train_runs
 
 
 @pytest.mark.filterwarnings("ignore:raddqn. torch")

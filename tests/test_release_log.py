@@ -5,10 +5,11 @@ from pathlib import Path
 
 import pytest
 
-from raddqn import sync
+from raddqn.agent import sync
+from raddqn.agent.hyper import LOG_COLUMN, Hyper, RunSpec
+from raddqn.agent.runner import train_runs
 from raddqn.cli import main
-from raddqn.hyper import LOG_COLUMN, Hyper, RunSpec
-from raddqn.release_log import (
+from raddqn.study.release_log import (
     Episode,
     format_updates,
     read_log,
@@ -16,7 +17,6 @@ from raddqn.release_log import (
     replay_sync,
     same_update,
 )
-from raddqn.runner import train_runs
 
 LOG = Path(__file__).parent / "data" / "release-log-seed3007-exp_v-S_improv.csv"
 

@@ -1,4 +1,4 @@
-"""Experience replay and eq. 1's target (raddqn.replay)."""
+"""Experience replay and eq. 1's target (raddqn.agent.replay)."""
 
 from __future__ import annotations
 
@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 import torch
 
-from raddqn.hyper import Hyper, RunSpec
-from raddqn.replay import distinct_keys, random_keys, sample_minibatch, td_target
-from raddqn.runner import train_runs
+from raddqn.agent.hyper import Hyper, RunSpec
+from raddqn.agent.replay import distinct_keys, random_keys, sample_minibatch, td_target
+from raddqn.agent.runner import train_runs
 
 H = Hyper()
 

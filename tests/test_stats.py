@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from raddqn.stats import bootstrap_ci, convergence_episode, iqm, kendall_tau, moving_average
+from raddqn.study.stats import bootstrap_ci, convergence_episode, iqm, kendall_tau, moving_average
 
 
 def test_iqm_cuts_a_quarter_each_side():

@@ -1,4 +1,4 @@
-"""Paper Algorithm 2 (raddqn.sync): each branch on hand-built situations."""
+"""Paper Algorithm 2 (raddqn.agent.sync): each branch on hand-built situations."""
 
 from __future__ import annotations
 
@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 import torch
 
-from raddqn import fused
-from raddqn.hyper import Hyper
-from raddqn.sync import improvised_gates, period, sync_decision
+from raddqn.agent import fused
+from raddqn.agent.hyper import Hyper
+from raddqn.agent.sync import improvised_gates, period, sync_decision
 
 H = Hyper()
 T, F_ = True, False
@@ -90,7 +90,7 @@ def _all_fractions(n_max=5000):
 def test_the_period_is_the_releases_for_every_win_fraction_in_both_steps():
     """F and the first counter value that fires (counter > F) are bit for bit the release's
     ``600 - 600 * (w / n)`` in Python floats for every w / n up to 5000 entries, in the
-    reference step (raddqn.sync.improvised_gates, chunk by chunk) and the fused one; the
+    reference step (raddqn.agent.sync.improvised_gates, chunk by chunk) and the fused one; the
     other order, 600 * (1 - R), differs (so the sweep can fail)."""
     w, n = _all_fractions()
     assert len(w) == 12_507_501 and (w <= n).all() and (w >= 0).all()

@@ -1,9 +1,9 @@
 import pandas as pd
 import pytest
 
-from raddqn.compare import paper_check
-from raddqn.hyper import VARIANTS, variant_label
-from raddqn.tables import read_paper_table, table2, to_latex, to_markdown
+from raddqn.agent.hyper import VARIANTS, variant_label
+from raddqn.study.compare import paper_check
+from raddqn.study.tables import read_paper_table, table2, to_latex, to_markdown
 
 
 def _runs(values, dnc=None):
@@ -66,7 +66,7 @@ def test_paper_table_and_paper_check(tmp_path):
 def test_comparison_has_no_best_variant_when_all_dnc_and_uses_only_paths_reaching_e():
     import json
 
-    from raddqn.compare import paper_comparison
+    from raddqn.study.compare import paper_comparison
 
     runs = _runs(VALUES, dnc={v: 3 for v in VARIANTS})  # every cell DNC
     diag = json.dumps([[i, 9 - i] for i in range(10)])

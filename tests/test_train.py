@@ -8,15 +8,15 @@ import numpy as np
 import pytest
 import torch
 
-from raddqn import results as rio
-from raddqn.cases import get_case
-from raddqn.greedy import greedy_path
-from raddqn.hyper import LOG_COLUMN, VARIANTS, Hyper, RunSpec
-from raddqn.runner import train_runs
-from raddqn.sync import improvised_gates
-from raddqn.train import Trainer
+from raddqn.agent import run_files as rio
+from raddqn.agent.greedy import greedy_path
+from raddqn.agent.hyper import LOG_COLUMN, VARIANTS, Hyper, RunSpec
+from raddqn.agent.runner import train_runs
+from raddqn.agent.sync import improvised_gates
+from raddqn.agent.train import Trainer
+from raddqn.world.cases import get_case
 
-#: the guarantees below hold for both training steps (raddqn.fused; tests/test_fused.py)
+#: the guarantees below hold for both training steps (raddqn.agent.fused; tests/test_fused.py)
 BOTH_STEPS = pytest.mark.parametrize("step", ["fused", "reference"])
 
 

@@ -109,7 +109,7 @@ def test_a_config_error_names_where_the_value_came_from(wf):
 def test_runs_of_an_edited_case_layout_stop_the_workflow(wf):
     """The catalogue is not a rule input, so a case edited after training is caught before
     any job: the runs on disk were trained on another layout."""
-    from raddqn.cases import get_case
+    from raddqn.world.cases import get_case
 
     run = wf / "results/runs/case1/restricted-vanilla/seed3007"
     run.mkdir(parents=True)
@@ -129,7 +129,7 @@ def test_runs_of_an_edited_case_layout_stop_the_workflow(wf):
 
 
 def test_the_package_fills_the_study_defaults(wf):
-    """config/config.yaml leaves the study's design to raddqn.study: the jobs get Table I's
+    """config/config.yaml leaves the study's design to raddqn.study.defaults: the jobs get Table I's
     episodes, the release's seeds, the paper's Case V slowness and the runs' objective; a
     mapping given in part on the command line is merged and read as numbers."""
     p = smk(wf, "-n", "-p", "results/table2.md", "--config", "cases=[case1, case5]",

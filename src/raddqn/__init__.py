@@ -19,4 +19,4 @@ except ImportError:  # pragma: no cover - exercised in a subprocess by tests/tes
     gymnasium = None
 
 if gymnasium is not None and "RadGrid-v0" not in gymnasium.registry:
-    gymnasium.register(id="RadGrid-v0", entry_point="raddqn.env:RadGridEnv")
+    gymnasium.register(id="RadGrid-v0", entry_point="raddqn.world.env:RadGridEnv")

@@ -1,0 +1,205 @@
+"""Table I and the run types: what one training run is and what it records.
+
+- :class:`Hyper`: every hyperparameter in one frozen dataclass. The defaults are the paper's
+  Table I (learning rate, discount factor, minibatch, replay buffer, number of epochs, update
+  frequency) and, where the paper is silent, the authors' release; the paper's other readings
+  are fields (``peek_test``, ``compound_sf``, ``slowness``, ``reward_mode``, ``max_moves``...).
+  Where the two differ: ``docs/fidelity.md`` (data: ``config/paper/fidelity.csv``).
+- :class:`RunSpec`: one run, a (case, exploration, sync, seed); :class:`RunResult`: what it
+  produced. :data:`EXPLORATIONS` x :data:`SYNCS` are the paper's six variants, in Table II's
+  column order in :data:`VARIANTS`, labelled by :func:`variant_label`.
+- :data:`LOG_FIELDS`: the per-episode log of a run, one column per field;
+  :data:`LOG_COLUMN` maps a field to its column, so no code indexes the log by position.
+- :data:`RELEASE_SEEDS`: the five seeds of the authors' release.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, fields
+from typing import TYPE_CHECKING
+
+from ..world.cases import Case
+from ..world.core import MAX_MOVES, OBSERVATION_NOISE
+from ..world.ground_truth import OBJECTIVE_FIELDS
+from ..world.reward import GAMMA, RewardConfig
+
+if TYPE_CHECKING:  # annotations only: the run types need neither at run time
+    import numpy as np
+    import torch
+
+__all__ = [
+    "EXPLORATIONS", "SYNCS", "VARIANTS", "variant_label", "ACTION_TYPES", "LOG_FIELDS",
+    "LOG_COLUMN", "RELEASE_SEEDS", "WIN_HISTORIES", "OBJECTIVE_FIELDS", "Hyper", "RunSpec", "RunResult", "TrainingError",
+]
+
+EXPLORATIONS = ("vanilla", "restricted", "partial")  #: exp_v, exp_r, exp_pr (Algorithm 1)
+SYNCS = ("vanilla", "improvised")  #: S_v, S_improv (Algorithm 2)
+#: the six variants (exploration, sync) in the paper's Table II column order
+VARIANTS = (("vanilla", "vanilla"), ("vanilla", "improvised"), ("partial", "vanilla"),
+            ("partial", "improvised"), ("restricted", "vanilla"), ("restricted", "improvised"))
+_SUBSCRIPT = {"exploration": {"vanilla": "v", "partial": "pr", "restricted": "r"},
+              "sync": {"vanilla": "v", "improvised": "improv"}}
+ACTION_TYPES = ("random", "model", "converted")  #: the paper's r, nr, p/f
+RELEASE_SEEDS = (3007, 2111, 2010, 412, 1802)  #: the authors' release's five seeds
+WIN_HISTORIES = ("release", "clean")  #: readings of the win history (raddqn.agent.history)
+
+LOG_FIELDS = (
+    "steps", "win", "return", "discounted_return", "epsilon", "n_random", "n_model",
+    "n_converted", "sync_fast", "sync_slow", "sync_regular", "loss_sum", "loss_count",
+)
+LOG_COLUMN = {name: i for i, name in enumerate(LOG_FIELDS)}  #: field -> column of the log
+
+
+def variant_label(variant: tuple[str, str], style: str = "plain") -> str:
+    """The paper's name of a variant (exploration, sync): ``plain`` "exp_r & S_improv",
+    ``math`` (matplotlib) "exp$_{r}$ & S$_{improv}$", ``latex`` with ``\\&``."""
+    e, s = (_SUBSCRIPT["exploration"][variant[0]], _SUBSCRIPT["sync"][variant[1]])
+    if style == "plain":
+        return f"exp_{e} & S_{s}"
+    amp = {"math": "&", "latex": r"\&"}[style]
+    return f"exp$_{{{e}}}$ {amp} S$_{{{s}}}$"
+
+
+class TrainingError(RuntimeError):
+    """A run that cannot go on (for example its loss became NaN)."""
+
+
+@dataclass(frozen=True)
+class Hyper:
+    """Hyperparameters; the defaults are the paper's Table I and the release's choices."""
+
+    episodes: int = 5000  #: Table I "number of epoch"
+    lr: float = 1e-3  #: Adam learning rate (Table I)
+    gamma: float = GAMMA  #: discount factor (Table I; raddqn.world.reward.GAMMA)
+    batch_size: int = 30  #: minibatch (Table I); learning starts above this many transitions
+    replay_size: int = 2000  #: replay memory (Table I)
+    sync_every: int = 600  #: target update frequency S_f (Table I)
+    hidden: tuple[int, int] = (200, 100)  #: MLP widths (section II-B-4)
+    leaky_slope: float = 0.01  #: LeakyReLU negative slope (PyTorch's default)
+    max_moves: int = MAX_MOVES  #: an episode fails after move max_moves + 1
+    eps_start: float = 1.0
+    eps_min: float = 0.1  #: epsilon is lowered only while above this
+    noise: bool = OBSERVATION_NOISE  #: uniform [0, 1/N) observation noise after each move
+    reward_mode: str = RewardConfig.mode  #: "release" or "paper" (see raddqn.world.reward)
+    reward_n: float = RewardConfig.n  #: eq. 2's n
+    peek_test: str = "release"  #: "release" (peek(a_r) < r_prev) or "paper" (greedy > r_prev)
+    pr_min_episodes: int = 10  #: exp_pr: episodes before conversion may happen
+    pr_window: int = 10  #: exp_pr: win ratio over this many last episodes ...
+    pr_threshold: float = 0.3  #: ... must exceed this
+    improv_min_episodes: int = 20  #: S_improv: no update until more episodes than this
+    improv_min_wins: int = 5  #: S_improv: the W threshold (W = 5 exactly: no update, as released)
+    improv_last_wins: int = 5  #: S_improv: mean steps of this many last wins ...
+    improv_exclude_last: int = 10  #: ... vs all episodes but this many last ones
+    slowness: float = 2.0  #: S_improv: slow update when the counter exceeds slowness * F
+    compound_sf: bool = False  #: paper's Algorithm 2 box: S_f <- S_f (1 - R) compounded
+    #: how the win history of Algorithms 1 and 2 is kept: "release" (its lag on wins and double
+    #: entries for a win on the last move) or "clean" (see raddqn.agent.history)
+    win_history: str = "release"
+    adam_betas: tuple[float, float] = (0.9, 0.999)
+    adam_eps: float = 1e-8
+    chunk: int = 128  #: ticks per refill of each run's random streams (part of the stream)
+
+    def __post_init__(self):
+        for f in fields(self):
+            v, default = getattr(self, f.name), f.default
+            if isinstance(default, bool):
+                ok = isinstance(v, bool)
+            elif isinstance(default, int):
+                ok = isinstance(v, int) and not isinstance(v, bool)
+            elif isinstance(default, float):
+                ok = isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+            elif isinstance(default, str):
+                ok = isinstance(v, str)
+            else:  # pairs of numbers
+                ok = (isinstance(v, tuple) and len(v) == len(default)
+                      and all(isinstance(x, type(d)) and not isinstance(x, bool)
+                              for x, d in zip(v, default, strict=True)))
+            if not ok:
+                raise ValueError(f"hyperparameter {f.name} must be like {default!r}, got {v!r}")
+        for k in ("episodes", "batch_size", "replay_size", "sync_every", "max_moves", "chunk",
+                  "pr_window", "improv_last_wins", "improv_exclude_last"):
+            if getattr(self, k) <= 0:
+                raise ValueError(f"hyperparameter {k} must be a positive integer")
+        if min(self.hidden) <= 0:
+            raise ValueError("hyperparameter hidden must hold positive widths")
+        for k in ("gamma", "eps_start", "eps_min", "pr_threshold", "leaky_slope"):
+            if not 0 <= getattr(self, k) <= 1:
+                raise ValueError(f"hyperparameter {k} must lie in [0, 1]")
+        if self.lr < 0 or self.slowness <= 0 or self.adam_eps <= 0:
+            raise ValueError("hyperparameters lr, slowness and adam_eps must not be negative")
+        if self.replay_size <= self.batch_size:
+            raise ValueError("replay_size must exceed batch_size")
+        if self.peek_test not in ("release", "paper"):
+            raise ValueError(f"peek_test must be 'release' or 'paper', got {self.peek_test!r}")
+        if self.win_history not in WIN_HISTORIES:
+            raise ValueError(f"win_history must be one of {WIN_HISTORIES}, got "
+                             f"{self.win_history!r}")
+        RewardConfig(self.reward_mode, self.reward_n)  # validates both
+
+    @property
+    def eps_decay(self) -> float:
+        return 1.0 / self.episodes
+
+    def reward_config(self) -> RewardConfig:
+        return RewardConfig(mode=self.reward_mode, n=self.reward_n)
+
+    def objective(self) -> dict:
+        """The fields of :data:`OBJECTIVE_FIELDS`: what a ground truth must be solved for."""
+        return {k: getattr(self, k) for k in OBJECTIVE_FIELDS}
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["hidden"], d["adam_betas"] = list(self.hidden), list(self.adam_betas)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Hyper:
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(d) - known)
+        if unknown:
+            raise ValueError(f"unknown hyperparameter {unknown[0]!r}")
+        d = dict(d)
+        for k in ("hidden", "adam_betas"):
+            if isinstance(d.get(k), list):
+                d[k] = tuple(d[k])
+        return cls(**d)
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run: a case (id or :class:`~raddqn.world.cases.Case`), exploration, sync and seed."""
+
+    case: str | Case
+    exploration: str
+    sync: str
+    seed: int
+
+    def __post_init__(self):
+        if self.exploration not in EXPLORATIONS:
+            raise ValueError(f"exploration must be one of {EXPLORATIONS}, got {self.exploration!r}")
+        if self.sync not in SYNCS:
+            raise ValueError(f"sync must be one of {SYNCS}, got {self.sync!r}")
+
+    @property
+    def case_id(self) -> str:
+        return self.case.id if isinstance(self.case, Case) else str(self.case)
+
+    @property
+    def name(self) -> str:
+        return f"{self.case_id}/{self.exploration}-{self.sync}/seed{self.seed}"
+
+
+@dataclass
+class RunResult:
+    """Everything one run produced (arrays are NumPy, on the CPU)."""
+
+    spec: RunSpec
+    case: Case
+    logs: np.ndarray  #: (episodes, len(LOG_FIELDS)) float64
+    codes: np.ndarray  #: per move: cell entered * 4 + action type, int32
+    params: dict[str, torch.Tensor]  #: final online network, nn.Sequential state-dict names
+    moves: int
+    status: str = "complete"
+    error: str = ""
+    extra: dict = field(default_factory=dict)

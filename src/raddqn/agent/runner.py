@@ -1,0 +1,130 @@
+"""Training many runs to completion: batches, checkpoints, resumption and run files.
+
+:func:`train_runs` trains a list of runs (:class:`raddqn.agent.hyper.RunSpec`) as lockstep batches of
+:class:`raddqn.agent.train.Trainer` and returns one :class:`raddqn.agent.hyper.RunResult` each. With output
+directories it writes each run's files as soon as it finishes (:mod:`raddqn.agent.run_files`, with its
+greedy path from :mod:`raddqn.agent.greedy`), checkpoints every run atomically, and resumes a run
+whose directory holds a checkpoint of the same configuration, so that an interrupted job ends
+with the numbers of an uninterrupted one (tested by killing a batch mid-training).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable, Sequence
+
+import torch
+
+from ..world.cases import Case, get_case
+from . import run_files as rio
+from .fingerprint import machine_fingerprint
+from .fused import FusedTrainer, resolve_step
+from .greedy import greedy_summary
+from .hyper import Hyper, RunResult, RunSpec
+from .train import Trainer
+
+__all__ = ["train_runs"]
+
+
+def _identity(spec: RunSpec, case: Case, h: Hyper, step: str) -> str:
+    """What a checkpoint must match to be resumed: the run's case, variant, seed,
+    hyperparameters and training step (fused or reference: their last bits differ)."""
+    return json.dumps({"case": case.to_dict(), "exploration": spec.exploration,
+                       "sync": spec.sync, "seed": spec.seed, "hyper": h.to_dict(),
+                       "step": step}, sort_keys=True)
+
+
+def train_runs(
+    specs: Sequence[RunSpec],
+    hyper: Hyper | None = None,
+    cases_path=None,
+    device: str = "cpu",
+    out_dirs: Sequence | None = None,
+    checkpoint_every: int = rio.CHECKPOINT_EVERY,
+    progress: Callable[[Trainer], None] | None = None,
+    meta: dict | None = None,
+    note_every: float = 30.0,
+    step: str = "auto",
+) -> list[RunResult]:
+    """Train ``specs`` as one batch and return one :class:`RunResult` per spec, in order.
+
+    With ``out_dirs`` (one directory per spec) each run's files are written there as soon as
+    it finishes (see :mod:`raddqn.agent.run_files`), and every run is checkpointed at the first chunk
+    boundary after each ``checkpoint_every`` episodes of the slowest run in the batch; a run
+    whose directory holds a matching checkpoint resumes from it. Runs of different floor shapes
+    (grid size, source count), and runs resumed from different ticks, train in separate
+    batches one after another, which changes no run's numbers. Every ``note_every``
+    seconds each unfinished run's episode count goes to its ``progress.json``.
+
+    ``step`` picks the trainer (:func:`raddqn.agent.fused.resolve_step`): the compiled fused step,
+    the plain-PyTorch reference, or ``auto`` (fused where it builds and applies); each run's
+    ``info`` records the one used.
+    """
+    h = hyper or Hyper()
+    specs = list(specs)
+    cases = [get_case(s.case, cases_path) for s in specs]
+    step = resolve_step(step, h, device)
+    trainer_class = FusedTrainer if step == "fused" else Trainer
+    ident = [_identity(s, c, h, step) for s, c in zip(specs, cases, strict=True)]
+    states: list[dict | None] = [None] * len(specs)
+    if out_dirs is not None:
+        for i, d in enumerate(out_dirs):
+            st = rio.load_checkpoint(d)
+            if st is not None and st.get("identity") == ident[i]:
+                states[i] = st
+    # one trainer per floor shape (its tensors have one input size) and resume tick; a run's
+    # numbers do not depend on its batch, so the split changes none of them, and with the
+    # fused step a batch costs the sum of its runs' moves whatever their mix
+    groups: dict[tuple[int, int, int], list[int]] = {}
+    for i, st in enumerate(states):
+        key = (-1 if st is None else int(st["scalars"][0]), cases[i].grid_size,
+               cases[i].n_sources)
+        groups.setdefault(key, []).append(i)
+
+    out: dict[int, RunResult] = {}
+    for _key, members in sorted(groups.items()):
+        t0 = time.perf_counter()
+        tr = trainer_class([RunSpec(cases[i], specs[i].exploration, specs[i].sync, specs[i].seed)
+                      for i in members], h, device=device)
+        if states[members[0]] is not None:
+            tr.load_lane_states([states[i] for i in members])
+        next_ck = checkpoint_every * (int(tr.ep[tr.real].min()) // checkpoint_every + 1)
+        written: set[int] = set()
+        noted = time.perf_counter()
+        while not tr.finished:
+            if out_dirs is not None and time.perf_counter() - noted >= note_every:
+                noted = time.perf_counter()
+                for lane, run in enumerate(tr.lane_run):
+                    if run >= 0 and run not in tr.results:
+                        rio.write_progress(out_dirs[members[run]], int(tr.ep[lane]))
+            if (out_dirs is not None and tr.at_chunk_boundary() and tr.R
+                    and int(tr.ep[tr.real].min()) >= next_ck):
+                for lane, run in enumerate(tr.lane_run):
+                    if run >= 0:
+                        st = tr.lane_state(lane)
+                        st["identity"] = ident[members[run]]
+                        rio.save_checkpoint(out_dirs[members[run]], st)
+                next_ck += checkpoint_every
+            before = tr.tick_no
+            tr.tick()  # one tick (reference) or the rest of a chunk (fused)
+            for run, res in tr.results.items():
+                if run not in written:
+                    written.add(run)
+                    res.spec = specs[members[run]]
+                    if out_dirs is not None:
+                        info = {"device": str(tr.device), "step": step,
+                                "threads": torch.get_num_threads(),
+                                "machine": machine_fingerprint(torch.get_num_threads(), step),
+                                "batch_runs": len(members),
+                                "wall_time_s": time.perf_counter() - t0, **(meta or {})}
+                        greedy = (greedy_summary(res.params, res.case, h, seed=res.spec.seed)
+                                  if res.status == "complete" else None)
+                        rio.write_run(res, h, out_dirs[members[run]], info, greedy)
+            if progress is not None and tr.tick_no // 256 > before // 256:
+                progress(tr)
+        if progress is not None:  # the batch's last state too (a progress bar ends full)
+            progress(tr)
+        for run, i in enumerate(members):
+            out[i] = tr.results[run]
+    return [out[i] for i in range(len(specs))]

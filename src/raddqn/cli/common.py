@@ -1,0 +1,147 @@
+"""What every ``raddqn`` command shares: the one-line usage error, argument types, common flags
+and reading YAML files.
+
+Every bad input ends as a :class:`UsageError` (or :class:`raddqn.world.cases.CaseError`), which
+:func:`raddqn.cli.main` prints as one line on stderr with exit code :data:`EXIT_USAGE`.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import torch
+import yaml
+
+from ..agent.fused import STEPS, resolve_step
+from ..world.cases import _one_line
+from ..world.reward import MODES, RewardConfig
+
+__all__ = ["EXIT_USAGE", "SEED_LIMIT", "UsageError", "Parser", "positive_int", "probability",
+           "seed", "seed_problem", "yaml_problem", "read_yaml", "add_cases_flag",
+           "add_reward_flags", "resolve_device", "one_line", "add_step_flag", "checked_step"]
+
+EXIT_USAGE = 2
+SEED_LIMIT = 2 ** 64  #: seeds are 0 <= seed < 2**64 (what torch.Generator.manual_seed takes)
+one_line = _one_line
+
+
+class UsageError(Exception):
+    """A bad command line or configuration value (printed as one line, exit 2)."""
+
+
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one-line :class:`UsageError` s."""
+
+    def error(self, message):  # one line instead of usage + message
+        # main() prefixes every message with "raddqn: "; name the subcommand, if any, once
+        cmd = self.prog.partition(" ")[2]
+        raise UsageError(f"{cmd + ': ' if cmd else ''}{message} (see {self.prog} --help)")
+
+
+def _number(text: str, kind, what: str):
+    try:
+        return kind(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    v = _number(text, int, "a positive integer")
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {v}")
+    return v
+
+
+def probability(text: str) -> float:
+    """argparse type: a number strictly between 0 and 1."""
+    v = _number(text, float, "a number")
+    if not 0 < v < 1:
+        raise argparse.ArgumentTypeError(f"must lie strictly between 0 and 1, got {v}")
+    return v
+
+
+def seed_problem(v) -> str | None:
+    """Why ``v`` is not a usable seed, or None."""
+    if not isinstance(v, int) or isinstance(v, bool):
+        return f"expected an integer, got {v!r}"
+    if not 0 <= v < SEED_LIMIT:
+        return f"must lie in [0, 2**64), got {v}"
+    return None
+
+
+def seed(text: str) -> int:
+    """argparse type: a seed, 0 <= seed < 2**64."""
+    v = _number(text, int, "an integer")
+    problem = seed_problem(v)
+    if problem:
+        raise argparse.ArgumentTypeError(problem)
+    return v
+
+
+def yaml_problem(e: yaml.YAMLError) -> str:
+    """A one-line description of a YAML error (PyYAML's own text spans several lines)."""
+    mark = getattr(e, "problem_mark", None) or getattr(e, "context_mark", None)
+    if mark is not None:
+        where = f" at line {mark.line + 1}, column {mark.column + 1}"
+    elif getattr(e, "position", None) is not None:  # yaml.reader.ReaderError
+        where = f" at character {e.position + 1}"
+    else:
+        where = ""
+    problem = getattr(e, "problem", None) or getattr(e, "reason", None)
+    return f"not valid YAML{where}" + (f" ({_one_line(problem)})" if problem else "")
+
+
+def read_yaml(path, what: str):
+    """The YAML document in ``path``; any problem is a one-line UsageError naming ``path``."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        raise UsageError(f"{path}: cannot read {what} ({e})") from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        raise UsageError(f"{path}: {what}: {yaml_problem(e)}") from None
+    except RecursionError:
+        raise UsageError(f"{path}: {what}: nested too deeply") from None
+
+
+def add_cases_flag(p) -> None:
+    p.add_argument("--cases", metavar="PATH", default=None,
+                   help="case catalogue YAML (default: $RADDQN_CASES, else the shipped "
+                   "config/cases.yaml)")
+
+
+def add_reward_flags(p) -> None:
+    p.add_argument("--reward-mode", choices=MODES, default=RewardConfig.mode,
+                   help="release: n/d^2 pull to the exit; paper: eq. 2's n/d (default "
+                   f"{RewardConfig.mode})")
+    p.add_argument("--n", type=float, default=RewardConfig.n,
+                   help=f"eq. 2's n (default {RewardConfig.n:g})")
+
+
+def resolve_device(name: str) -> str:
+    """``auto`` -> cuda when available, else cpu; ``cuda`` without a device is a UsageError."""
+    if name == "auto":
+        return "cuda" if torch.cuda.is_available() else "cpu"
+    if name == "cuda" and not torch.cuda.is_available():
+        raise UsageError("--device cuda: no CUDA device is available")
+    return name
+
+
+def add_step_flag(p) -> None:
+    p.add_argument("--step", choices=STEPS, default="auto",
+                   help="training step: fused (compiled on first use with the machine's C++ "
+                   "compiler; CPU), reference (plain PyTorch) or auto (default: fused where "
+                   "it builds and applies, else reference, saying why in one line). Both "
+                   "follow the same rules; their last bits differ (docs/trainer.md)")
+
+
+def checked_step(step: str, hyper, device: str) -> str:
+    """The step that will train (``auto`` resolved); a :class:`UsageError` where ``fused`` was
+    asked for and cannot run."""
+    try:
+        return resolve_step(step, hyper, device)
+    except RuntimeError as e:
+        raise UsageError(f"--step fused: {e}") from None

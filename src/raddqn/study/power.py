@@ -1,0 +1,312 @@
+"""The CI check's references and its measured power (``raddqn check-power``).
+
+Trains the quick grid of ``config/quick.yaml`` (its cases, six variants, 300 episodes) in
+several ways, each as the workflow would (``raddqn train-batch``, one one-thread job per case,
+two side by side, then ``raddqn.study.summary``), caching every grid under a work directory:
+
+1. the check's own seeds, unperturbed: the **exact reference** of this machine's fingerprint;
+2. a pool of other seeds, unperturbed, cut in three disjoint sets: ``A`` gives the
+   **statistical reference** (mean and sd of each number), ``B`` sets the thresholds ``z``
+   and ``q_max`` (each the 99.75th percentile over every triple of B's seeds, ``z`` at least
+   the two-sided normal quantile of a 0.25 % family-wise Bonferroni level), and ``C``, never
+   used to set anything, gives the **false-alarm rate**: the share of C's seed triples that the
+   statistical check fails (other seeds against a reference of other seeds);
+3. the **panel**: every training option of the fidelity table flipped, and plain
+   hyperparameter slips, each on the check's seeds; both modes then judge each grid.
+
+Writes ``quick-exact.json`` (this machine's entry added), ``quick.csv``, ``power.csv`` and
+``power.md`` into the output directory (``config/reference``).
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+from statistics import NormalDist
+
+import numpy as np
+import pandas as pd
+import yaml
+
+from ..agent.fingerprint import describe, fingerprint_id
+from ..agent.hyper import VARIANTS, Hyper
+from ..world.cases import get_case
+from ..world.ground_truth import ground_truth
+from .check import (
+    METRICS,
+    check_exact,
+    check_statistical,
+    exact_entry,
+    omnibus,
+    standardized,
+    statistical_reference,
+    write_exact,
+    write_statistical,
+)
+from .summary import summarize_case, write_table
+
+__all__ = ["PANEL", "run_grid", "check_power"]
+
+#: (name, hyperparameters over the defaults, training step): the perturbations
+PANEL = [
+    ("reward_mode: paper", {"reward_mode": "paper"}, "auto"),
+    ("noise: false", {"noise": False}, "auto"),
+    ("max_moves: 29", {"max_moves": 29}, "auto"),
+    ("peek_test: paper", {"peek_test": "paper"}, "auto"),
+    ("compound_sf: true", {"compound_sf": True}, "auto"),
+    ("win_history: clean", {"win_history": "clean"}, "auto"),
+    ("slowness: 1.0", {"slowness": 1.0}, "auto"),
+    ("step: reference", {}, "reference"),
+    ("lr -20 % (0.0008)", {"lr": 0.0008}, "auto"),
+    ("lr +20 % (0.0012)", {"lr": 0.0012}, "auto"),
+    ("gamma 0.85", {"gamma": 0.85}, "auto"),
+    ("sync_every -20 % (480)", {"sync_every": 480}, "auto"),
+    ("eps_min -20 % (0.08)", {"eps_min": 0.08}, "auto"),
+    ("pr_threshold -20 % (0.24)", {"pr_threshold": 0.24}, "auto"),
+    ("replay_size -20 % (1600)", {"replay_size": 1600}, "auto"),
+    ("batch_size -20 % (24)", {"batch_size": 24}, "auto"),
+]
+_MAIN = "import sys; from raddqn.cli import main; sys.exit(main(sys.argv[1:]))"
+#: the metric sets whose statistical power is compared (the check's: raddqn.study.check.METRICS)
+METRIC_SETS = {
+    "the old check's five": ("mean_reward_per_step", "win_rate", "mean_steps", "frac_random",
+                             "frac_converted"),
+    "the five and the early reward": ("mean_reward_per_step", "early_reward_per_step",
+                                      "win_rate", "mean_steps", "frac_random",
+                                      "frac_converted"),
+    "the five and the sync counts (the check's)": METRICS,
+    "the five, the early reward and the sync counts": (*METRICS, "early_reward_per_step"),
+}
+FAMILY_ALPHA = 0.0025  #: the Bonferroni floor of z: this family-wise level over all numbers
+QUANTILE = 0.9975  #: of B's triples, for z and q_max
+
+
+def quick_grid(path="config/quick.yaml") -> dict:
+    """The quick grid's cases, seeds, episodes, window and DNC rule (its one home)."""
+    with open(path, encoding="utf-8") as f:
+        q = yaml.safe_load(f) or {}
+    return {"cases": list(q["cases"]), "seeds": [int(s) for s in q["seeds"]],
+            "episodes": int(q["episodes"]), "window": int(q["window"]),
+            "dnc": (int(q["dnc"]["last_episodes"]), float(q["dnc"]["min_win_rate"]))}
+
+
+def _name(s: str) -> str:
+    return "".join(c if c.isalnum() else "_" for c in s).strip("_")
+
+
+def run_grid(work: Path, name: str, grid: dict, seeds, sets: dict, step: str,
+             say=print) -> pd.DataFrame:
+    """Train (or read from ``work``) the grid ``name``: every case x variant x seed with the
+    hyperparameters ``sets``, then summarize it; returns the runs table."""
+    d = Path(work) / _name(name)
+    out = d / "runs.csv"
+    if out.exists():
+        return pd.read_csv(out)
+    t0 = time.perf_counter()
+    hyper = Hyper.from_dict({**sets, "episodes": grid["episodes"]})
+    flags = [a for k, v in sorted(sets.items())
+             for a in ("--set", f"{k}={json.dumps(v)}")]
+    jobs = []
+    for c in grid["cases"]:
+        runs = [f"{c}/{e}-{s}/seed{seed}" for e, s in VARIANTS for seed in seeds]
+        jobs.append([sys.executable, "-c", _MAIN, "train-batch", "--run", *runs,
+                     "--out", str(d / "runs"), "--episodes", str(grid["episodes"]), *flags,
+                     "--step", step, "--threads", "1", "--quiet"])
+    procs = []
+    for cmd in jobs:  # two one-thread jobs side by side, as `snakemake --cores 2`
+        while len([p for p in procs if p.poll() is None]) >= 2:
+            time.sleep(0.2)
+        procs.append(subprocess.Popen(cmd, env={**os.environ, "OMP_NUM_THREADS": "1"}))
+    for p, cmd in zip(procs, jobs, strict=True):
+        if p.wait() != 0:
+            raise RuntimeError(f"check-power: training grid {name!r} failed: {' '.join(cmd)}")
+    tables = []
+    for c in grid["cases"]:
+        gt = ground_truth(get_case(c), hyper)
+        dirs = [d / "runs" / c / f"{e}-{s}" / f"seed{seed}" for e, s in VARIANTS for seed in seeds]
+        runs, _ = summarize_case(dirs, gt, grid["window"], *grid["dnc"])
+        tables.append(runs)
+    t = pd.concat(tables, ignore_index=True)
+    write_table(t, out)  # as the workflow writes its summary (10 significant digits)
+    t = pd.read_csv(out)
+    say(f"  {name}: {len(t)} runs in {time.perf_counter() - t0:.0f} s")
+    return t
+
+
+def _sd0_fails(t: pd.DataFrame) -> bool:
+    """A number without spread in the reference that moved (it must stay exact, as in
+    :func:`raddqn.study.check.check_statistical`)."""
+    flat = t["scale"].fillna(0) <= 0
+    return bool((flat & ((t["value"] - t["reference"]).abs()
+                         > 1e-12 * t["reference"].abs())).any())
+
+
+def _null_stats(pool: pd.DataFrame, ref: pd.DataFrame, seeds) -> pd.DataFrame:
+    """For every triple of ``seeds``: the largest |standardized difference|, the omnibus and
+    whether a number without reference spread moved."""
+    rows = []
+    for tri in itertools.combinations(seeds, 3):
+        t = standardized(pool[pool["seed"].isin(tri)], ref)
+        z = t["zs"].abs().to_numpy(dtype=float)
+        rows.append({"seeds": " ".join(map(str, tri)), "zmax": float(np.nanmax(z)),
+                     "q": omnibus(t), "flat_moved": _sd0_fails(t)})
+    return pd.DataFrame(rows)
+
+
+def _bonferroni_z(k: int, alpha: float) -> float:
+    return float(NormalDist().inv_cdf(1 - alpha / (2 * k)))
+
+
+def _calibrate(pooled, A, B, C, metrics=METRICS):
+    """Reference from A, thresholds from B's triples, alarms on C's triples."""
+    ref = statistical_reference(pooled[pooled["seed"].isin(A)], metrics)
+    nullB = _null_stats(pooled, ref, B)
+    z = max(_bonferroni_z(len(ref), FAMILY_ALPHA), float(np.quantile(nullB["zmax"], QUANTILE)))
+    q_max = float(np.quantile(nullB["q"], QUANTILE))
+    nullC = _null_stats(pooled, ref, C)
+    alarms = (nullC["zmax"] > z) | (nullC["q"] > q_max) | nullC["flat_moved"]
+    return ref, z, q_max, nullB, nullC, alarms
+
+
+def _caught(runs, ref, z, q_max) -> tuple[bool, int, float]:
+    st, q = check_statistical(runs, ref, z, q_max)
+    n = int((~st["pass"]).sum())
+    return bool(n or q > q_max), n, q
+
+
+def check_power(work, out_dir, fingerprint: dict, pool_size: int = 60, grid_file=None,
+                say=print) -> dict:
+    """Train what is missing under ``work``, write the references and the power table into
+    ``out_dir``; returns a summary (thresholds, false-alarm rate, power)."""
+    work, out_dir = Path(work), Path(out_dir)
+    grid = quick_grid(grid_file or "config/quick.yaml")
+    check_seeds = grid["seeds"]
+    pool = [s for s in range(1001, 1001 + pool_size + len(check_seeds)) if s not in check_seeds]
+    pool = pool[:pool_size]
+    nA = pool_size * 2 // 5
+    nB = (pool_size - nA) // 2
+    A, B, C = pool[:nA], pool[nA:nA + nB], pool[nA + nB:]
+    say(f"check-power: the quick grid ({', '.join(grid['cases'])}, {grid['episodes']} episodes), "
+        f"check seeds {check_seeds}, reference seeds {len(A)}, calibration {len(B)}, "
+        f"false-alarm {len(C)}")
+    base = run_grid(work, "none", grid, check_seeds, {}, "auto", say)
+    pooled = run_grid(work, "pool", grid, pool, {}, "auto", say)
+    calibrated = {METRICS: _calibrate(pooled, A, B, C)}  # the check's, reused below
+    ref, z, q_max, nullB, nullC, alarms = calibrated[METRICS]
+    k = int((ref["sd"] > 0).sum())
+    disjoint = [" ".join(map(str, C[i:i + 3])) for i in range(0, len(C) - 2, 3)]
+    alarms_disjoint = int(alarms[nullC["seeds"].isin(disjoint)].sum())
+    fid = fingerprint_id(fingerprint)
+    entry = exact_entry(base, fingerprint, "raddqn check-power")
+    write_exact(out_dir / "quick-exact.json", fid, entry)
+    header = (f"Statistical reference of the CI check (raddqn.study.check), written by raddqn "
+              f"check-power: the quick grid over {len(A)} reference seeds "
+              f"{A[0]}-{A[-1]}, not the check's.\n"
+              f"z = {z:.4f} and q_max = {q_max:.4f} from the {len(nullB)} triples of "
+              f"{len(B)} calibration seeds; false alarms on the {len(nullC)} triples of "
+              f"{len(C)} further seeds: {int(alarms.sum())} ({alarms.mean():.2%}).")
+    write_statistical(out_dir / "quick.csv", ref, z, q_max, header)
+    rows, grids = [], {}
+    for name, sets, step in [("none (the default configuration)", {}, "auto"), *PANEL]:
+        runs = base if not sets and step == "auto" else run_grid(work, name, grid,
+                                                                 check_seeds, sets, step, say)
+        grids[name] = runs
+        ex = check_exact(runs, entry)
+        caught, n_st, q = _caught(runs, ref, z, q_max)
+        rows.append({"perturbation": name,
+                     "exact: numbers differing": int((~ex["pass"]).sum()),
+                     "exact: caught": bool((~ex["pass"]).any()),
+                     "statistical: numbers outside": n_st,
+                     "statistical: omnibus": round(q, 3),
+                     "statistical: caught": caught,
+                     "of": len(ex)})
+    power = pd.DataFrame(rows)
+    sets_rows = []
+    for label, metrics in METRIC_SETS.items():  # which numbers give the statistical mode power
+        if metrics not in calibrated:
+            calibrated[metrics] = _calibrate(pooled, A, B, C, metrics)
+        r, zz, qq, _, nC, al = calibrated[metrics]
+        hits = [n for n, g in list(grids.items())[1:] if _caught(g, r, zz, qq)[0]]
+        sets_rows.append({"metrics": label, "numbers": len(r), "z": round(zz, 3),
+                          "q_max": round(qq, 3), "false alarms": int(al.sum()),
+                          "of triples": len(nC), "caught": len(hits), "of": len(grids) - 1,
+                          "unperturbed passes": not _caught(base, r, zz, qq)[0],
+                          "caught perturbations": "; ".join(hits)})
+    power.to_csv(out_dir / "power.csv", index=False)
+    summary = {"z": z, "q_max": q_max, "numbers": len(ref), "numbers_with_spread": k,
+               "seeds": {"check": check_seeds, "reference": A, "calibration": B,
+                         "false_alarm": C},
+               "false_alarm_triples": len(nullC), "false_alarms": int(alarms.sum()),
+               "false_alarm_rate": float(alarms.mean()),
+               "disjoint_triples": len(disjoint), "false_alarms_disjoint": alarms_disjoint,
+               "fingerprint": fingerprint, "fingerprint_id": fid,
+               "metric_sets": pd.DataFrame(sets_rows)}
+    (out_dir / "power.md").write_text(power_markdown(power, summary), encoding="utf-8")
+    return summary
+
+
+def _upper95(k: int, n: int) -> float:
+    """One-sided 95 % upper bound of a rate with k events in n independent trials (exact)."""
+    if n == 0:
+        return 1.0
+    lo, hi = k / n, 1.0
+    for _ in range(60):
+        mid = (lo + hi) / 2
+        cdf = sum(math.comb(n, i) * mid ** i * (1 - mid) ** (n - i) for i in range(k + 1))
+        lo, hi = (mid, hi) if cdf > 0.05 else (lo, mid)
+    return hi
+
+
+def power_markdown(power: pd.DataFrame, s: dict) -> str:
+    n_ex = int(power["exact: caught"][1:].sum())
+    n_st = int(power["statistical: caught"][1:].sum())
+    lines = [
+        "# The CI check's power",
+        "",
+        "Written by `raddqn check-power` (`raddqn.study.power`). The quick grid (`config/quick.yaml`)"
+        " trained once per row on the check's seeds "
+        f"({', '.join(map(str, s['seeds']['check']))}); each row is judged by both modes of "
+        f"`raddqn check` over its {int(power['of'].iloc[0])} numbers (`raddqn.study.check.numbers`).",
+        "",
+        f"- **Exact mode** (machine `{s['fingerprint_id']}`: {describe(s['fingerprint'])}): "
+        f"caught **{n_ex} of {len(power) - 1}** "
+        "perturbations.",
+        f"- **Statistical mode** (forced): caught **{n_st} of {len(power) - 1}**, with a number "
+        f"outside `z` = {s['z']:.3f} standard errors or the omnibus above `q_max` = "
+        f"{s['q_max']:.3f}.",
+        f"- **False alarms of the statistical mode: {s['false_alarms']} of "
+        f"{s['false_alarm_triples']}** seed triples ({s['false_alarm_rate']:.2%}) of "
+        f"{len(s['seeds']['false_alarm'])} seeds that set nothing (reference: "
+        f"{len(s['seeds']['reference'])} other seeds; thresholds: {len(s['seeds']['calibration'])}"
+        f" more). The triples share seeds; its {s['disjoint_triples']} disjoint triples alone: "
+        f"{s['false_alarms_disjoint']} alarms (exact one-sided 95 % upper bound "
+        f"{_upper95(s['false_alarms_disjoint'], s['disjoint_triples']):.0%}).",
+        "",
+        "| perturbation | exact: numbers differing | exact | statistical: numbers outside "
+        "| omnibus | statistical |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in power.itertuples(index=False):
+        lines.append(f"| {r[0]} | {r[1]} of {r[6]} | {'caught' if r[2] else 'missed'} | "
+                     f"{r[3]} | {r[4]:.3f} | {'caught' if r[5] else 'missed'} |")
+    lines[-len(power)] = lines[-len(power)].replace("| caught |", "| FAIL |").replace(
+        "| missed |", "| pass |")
+    m = s["metric_sets"]
+    lines += ["", "## Which numbers give the statistical mode its power", "",
+              "Each metric set calibrated the same way (reference, thresholds and false alarms "
+              "on the same three sets of seeds) and judged on the same panel grids; the check "
+              "uses the set that caught the most and, among ties, the larger, whose exact mode "
+              "also sees Algorithm 2's target updates (`raddqn.study.check.METRICS`).", "",
+              "| metrics | numbers | z | q_max | false alarms | caught | unperturbed |",
+              "|---|---|---|---|---|---|---|"]
+    for r in m.itertuples(index=False):
+        lines.append(f"| {r.metrics} | {r.numbers} | {r.z:.3f} | {r.q_max:.3f} | "
+                     f"{r[4]} of {r[5]} | {r.caught} of {r.of} | "
+                     f"{'passes' if r[8] else 'FAILS'} |")
+    return "\n".join(lines) + "\n"

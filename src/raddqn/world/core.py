@@ -1,0 +1,193 @@
+"""Batched grid dynamics: R independent floors stepping in lockstep as tensors.
+
+This is the single implementation of the transition rules (paper section II-B-1, as the
+authors' release does them). The Gymnasium class :class:`raddqn.world.env.RadGridEnv` wraps it with
+R = 1 and the trainer steps it with one environment per run.
+
+Rules:
+- Eight moves, :data:`ACTIONS`, in the release's order mapped into the paper frame.
+- A move is valid when its target is inside the grid, is not a source and was not visited in
+  this episode (the start counts as visited).
+- After each move: the episode is won on entering the exit; otherwise it fails when the move
+  counter exceeds ``max_moves`` (right after move 31 for 30) or when the new cell has no valid
+  move (a dead end). The win test comes first, so reaching the exit on move 31 is a win.
+- Observation: one 0/1 plane of N x N per piece in the order player, goal, source 1..K,
+  flattened to (K + 2) N^2; planes are indexed ``y * N + x``. Noise is supplied by the caller
+  (uniform in [0, 1/N) after every move in the release; none on the first observation), so the
+  dynamics hold no random state.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import torch
+
+from .cases import Case
+from .reward import RewardConfig, exposure_field, reward_field
+
+__all__ = ["ACTIONS", "ACTION_NAMES", "GridBatch", "FAIL_NONE", "FAIL_MOVE_LIMIT", "FAIL_DEAD_END",
+           "render_ascii", "MAX_MOVES", "OBSERVATION_NOISE"]
+
+#: the move limit (the release's): an episode fails after move MAX_MOVES + 1 without reaching E
+MAX_MOVES = 30
+#: the release adds uniform noise in [0, 1/N) to every observation after a move
+OBSERVATION_NOISE = True
+
+#: The eight moves as (dx, dy) in the paper frame (x right, y up). Index order is the release's
+#: (row, col) order up, down, left, right, up-right, up-left, down-right, down-left with
+#: row = y and col = x, so the release's "up" (row - 1) is dy = -1 here.
+ACTIONS: tuple[tuple[int, int], ...] = (
+    (0, -1), (0, 1), (-1, 0), (1, 0), (1, -1), (-1, -1), (1, 1), (-1, 1),
+)
+#: The release's names for the moves (its row axis points the other way from the paper's y).
+ACTION_NAMES = ("up", "down", "left", "right", "up-right", "up-left", "down-right", "down-left")
+
+FAIL_NONE, FAIL_MOVE_LIMIT, FAIL_DEAD_END = 0, 1, 2
+
+
+def neighbour_table(n: int) -> np.ndarray:
+    """``(N*N, 8)`` target cell of each move from each cell, -1 where it leaves the grid."""
+    y, x = np.divmod(np.arange(n * n), n)
+    out = np.full((n * n, len(ACTIONS)), -1, dtype=np.int64)
+    for a, (dx, dy) in enumerate(ACTIONS):
+        tx, ty = x + dx, y + dy
+        ok = (tx >= 0) & (tx < n) & (ty >= 0) & (ty < n)
+        out[ok, a] = ty[ok] * n + tx[ok]
+    return out
+
+
+class GridBatch:
+    """R floors of the same size and source count (cases may differ run by run)."""
+
+    def __init__(
+        self,
+        cases: Sequence[Case],
+        reward: RewardConfig | None = None,
+        max_moves: int = MAX_MOVES,
+        device: str | torch.device = "cpu",
+        dtype: torch.dtype = torch.float32,
+    ):
+        if not cases:
+            raise ValueError("GridBatch needs at least one case")
+        n, k = cases[0].grid_size, cases[0].n_sources
+        if any(c.grid_size != n or c.n_sources != k for c in cases):
+            raise ValueError("all cases of a batch need the same grid size and source count")
+        reward = reward or RewardConfig()
+        self.cases, self.reward_cfg, self.max_moves = list(cases), reward, max_moves
+        self.R, self.N, self.K, self.C = len(cases), n, k, n * n
+        self.obs_dim = (k + 2) * self.C
+        self.device, self.dtype = torch.device(device), dtype
+        dev = self.device
+
+        nbr = torch.as_tensor(neighbour_table(n), device=dev)
+        self.nbr = nbr
+        self.nbr_in = nbr >= 0
+        self.nbr_safe = nbr.clamp(min=0)
+        rew = np.stack([reward_field(c, reward).ravel() for c in cases])
+        expo = np.stack([exposure_field(c, reward.gamma_const).ravel() for c in cases])
+        self.passable = torch.as_tensor(np.isfinite(expo), device=dev)
+        # (R, C, 8): the move stays inside the grid and does not enter a source (fixed per
+        # floor); only the visited test changes during an episode
+        self.open_moves = self.nbr_in & self.passable[:, self.nbr_safe]
+        # Source cells are never entered; keep their table entries finite but meaningless.
+        self.reward_table = torch.as_tensor(np.where(np.isfinite(rew), rew, 0.0), dtype=dtype,
+                                            device=dev)
+        self.exposure_table = torch.as_tensor(np.where(np.isfinite(expo), expo, 0.0),
+                                              dtype=dtype, device=dev)
+        self.start = torch.tensor([c.cell(c.start) for c in cases], device=dev)
+        self.exit = torch.tensor([c.cell(c.exit) for c in cases], device=dev)
+        base = torch.zeros(self.R, k + 2, self.C, dtype=dtype, device=dev)
+        rows = torch.arange(self.R, device=dev)
+        base[rows, 1, self.exit] = 1
+        for i in range(k):
+            src = torch.tensor([c.cell(c.sources[i].pos) for c in cases], device=dev)
+            base[rows, 2 + i, src] = 1
+        self.base_obs = base.reshape(self.R, self.obs_dim)
+        self._rows = rows
+        self._one = torch.ones((), dtype=dtype, device=dev)
+
+        self.pos = self.start.clone()
+        self.visited = torch.zeros(self.R, self.C, dtype=torch.bool, device=dev)
+        self.moves = torch.zeros(self.R, dtype=torch.long, device=dev)
+        self.reset()
+
+    # -- state ---------------------------------------------------------------------------
+    def reset(self, which: torch.Tensor | None = None) -> None:
+        """Put the runs selected by the boolean mask ``which`` (all if None) back on S."""
+        if which is None:
+            which = torch.ones(self.R, dtype=torch.bool, device=self.device)
+        self.pos = torch.where(which, self.start, self.pos)
+        self.moves = torch.where(which, 0, self.moves)
+        fresh = torch.zeros_like(self.visited)
+        fresh[self._rows, self.start] = True
+        self.visited = torch.where(which[:, None], fresh, self.visited)
+        self.mask = self.valid_mask()
+
+    def select(self, lanes: torch.Tensor) -> None:
+        """Keep only the given lanes (indices), in that order."""
+        for name in ("passable", "open_moves", "reward_table", "exposure_table", "start", "exit",
+                     "base_obs", "pos", "visited", "moves", "mask"):
+            setattr(self, name, getattr(self, name)[lanes])
+        self.cases = [self.cases[i] for i in lanes.tolist()]
+        self.R = len(self.cases)
+        self._rows = torch.arange(self.R, device=self.device)
+
+    def valid_mask(self) -> torch.Tensor:
+        """``(R, 8)`` boolean: the moves allowed from the current cells."""
+        open_now = self.open_moves[self._rows, self.pos]
+        return open_now & ~self.visited.gather(1, self.nbr_safe[self.pos])
+
+    def target(self, actions: torch.Tensor) -> torch.Tensor:
+        """Cells the moves ``actions`` lead to (only meaningful for valid moves)."""
+        return self.nbr_safe[self.pos, actions]
+
+    def peek(self, actions: torch.Tensor) -> torch.Tensor:
+        """Reward the moves would earn, without moving (the restricted explorations' test)."""
+        return self.reward_table.gather(1, self.target(actions)[:, None])[:, 0]
+
+    def observe(self, noise: torch.Tensor | None = None) -> torch.Tensor:
+        """``(R, obs_dim)`` observation of the current state, plus ``noise`` if given."""
+        obs = self.base_obs.clone() if noise is None else self.base_obs + noise
+        return obs.index_put_((self._rows, self.pos), self._one, accumulate=True)
+
+    def step(self, actions: torch.Tensor):
+        """Move every run by its (valid) action.
+
+        Returns ``(cell, reward, won, fail)``: the cell entered, its reward, whether it is the
+        exit, and the failure code (``FAIL_NONE``, ``FAIL_MOVE_LIMIT``, ``FAIL_DEAD_END``).
+        ``self.mask`` is updated to the new cell's valid moves.
+        """
+        cell = self.target(actions)
+        self.pos = cell
+        self.visited[self._rows, cell] = True
+        self.moves = self.moves + 1
+        self.mask = self.valid_mask()
+        reward = self.reward_table.gather(1, cell[:, None])[:, 0]
+        won = cell == self.exit
+        # FAIL_MOVE_LIMIT (1) over the move limit, else FAIL_DEAD_END (2) with no valid move;
+        # FAIL_NONE (0) on a win
+        over = self.moves > self.max_moves
+        fail = (over | ~self.mask.any(1)).long() * (2 - over.long()) * (~won)
+        return cell, reward, won, fail
+
+
+def render_ascii(case: Case, visited=None, agent: tuple[int, int] | None = None) -> str:
+    """Text map, top row y = N - 1: ``S`` entry, ``E`` exit, ``1``..``9`` sources (``#`` past
+    nine), ``A`` agent, ``o`` visited, ``.`` free."""
+    N = case.grid_size
+    grid = [["." for _ in range(N)] for _ in range(N)]
+    if visited is not None:
+        for c in np.flatnonzero(visited):
+            y, x = divmod(int(c), N)
+            grid[y][x] = "o"
+    for i, s in enumerate(case.sources):
+        grid[s.pos[1]][s.pos[0]] = str(i + 1) if i < 9 else "#"
+    grid[case.start[1]][case.start[0]] = "S"
+    grid[case.exit[1]][case.exit[0]] = "E"
+    if agent is not None and agent not in (case.start, case.exit):
+        grid[agent[1]][agent[0]] = "A"
+    rows = [f"{y:>2} " + " ".join(grid[y]) for y in range(N - 1, -1, -1)]
+    rows.append("   " + " ".join(str(x % 10) for x in range(N)))
+    return "\n".join(rows) + "\n"
