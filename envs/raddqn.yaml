@@ -23,6 +23,7 @@ dependencies:
   - seaborn>=0.13
   - matplotlib>=3.8
   - numpy>=1.26
+  - scipy>=1.11
   - pyyaml>=6.0
   - tqdm>=4.66
   - pytest>=8

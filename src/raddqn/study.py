@@ -12,8 +12,13 @@ from __future__ import annotations
 from .hyper import EXPLORATIONS, RELEASE_SEEDS, SYNCS, Hyper
 
 __all__ = ["PAPER_CASES", "TABLE2_CASES", "WINDOW", "DNC_LAST_EPISODES", "DNC_MIN_WIN_RATE",
-           "BOOTSTRAP_RESAMPLES", "CONFIDENCE", "BOOTSTRAP_SEED", "PAPER_TOLERANCE",
-           "FIGURE_VARIANT", "CHECKPOINT_EVERY", "EARLY_FRACTION", "NEAR", "workflow_defaults"]
+           "BOOTSTRAP_RESAMPLES", "CONFIDENCE", "BOOTSTRAP_SEED", "INTERVAL_METHOD", "GREEDY_METHOD", "EFFECT_METHOD",
+           "STABILITY_LEVEL",
+           "STABILITY_RESAMPLES", "STABILITY_SEED", "COVERAGE_DRAWS", "COVERAGE_RESAMPLES",
+           "COVERAGE_SEED", "COVERAGE_MAX_INFINITE", "DECIDE_SEEDS", "DECIDE_RESAMPLES", "RUN_CORE_SECONDS",
+           "EXTRA_RUNS_BUDGET", "PAPER_TOLERANCE",
+           "FIGURE_VARIANT", "CHECKPOINT_EVERY", "EXTRA_SEED_START", "EXTRA_SEEDS", "extra_seeds",
+           "EARLY_FRACTION", "NEAR", "workflow_defaults"]
 
 #: the paper's eight scenarios: Cases I-V (Table II's rows) and the strength variations V1-V3
 PAPER_CASES = ("case1", "case2", "case3", "case4", "case5", "v1", "v2", "v3")
@@ -25,9 +30,43 @@ WINDOW = 100
 #: more than half of its seeds did not converge
 DNC_LAST_EPISODES = 500
 DNC_MIN_WIN_RATE = 0.5
-BOOTSTRAP_RESAMPLES = 10000  #: percentile-bootstrap resamples of a Table II cell's seed mean
 CONFIDENCE = 0.95  #: level of every confidence interval
-BOOTSTRAP_SEED = 0
+#: the methods of the confidence intervals over seeds (raddqn.stats.INTERVAL_METHODS), each
+#: chosen for its statistic by the coverage measured with ``raddqn coverage``
+#: (raddqn.coverage.choose; the numbers: docs/results.md#how-sure-the-intervals-are):
+#: INTERVAL_METHOD for a mean over seeds of the mean reward per step (Table II, the V1-V3
+#: table, and the figures' bands at each episode), Student's t; GREEDY_METHOD for a mean over
+#: seeds of the greedy path's discounted return (Table II greedy), Student's t; EFFECT_METHOD
+#: for the paper comparison's early-rise effect (a weighted difference of six cells' means),
+#: the bootstrap-t
+INTERVAL_METHOD = "t"
+GREEDY_METHOD = "t"
+EFFECT_METHOD = "bootstrap-t"
+BOOTSTRAP_RESAMPLES = 10000  #: resamples of an interval by a bootstrap method (not ``t``)
+BOOTSTRAP_SEED = 0  #: the seed of those resamples
+#: a verdict of the paper comparison is printed only when at least STABILITY_LEVEL of
+#: STABILITY_RESAMPLES resamples of the seeds (each cell's seeds drawn with replacement, seeded
+#: by STABILITY_SEED) give the same verdict; else "inconclusive with N seeds"
+STABILITY_LEVEL = 0.9
+STABILITY_RESAMPLES = 1000
+STABILITY_SEED = 0
+#: an inconclusive verdict: the seeds per cell tried to decide it (each cell's measured seeds
+#: taken as its population; raddqn.compare.seeds_to_decide) and the resamples of each try
+DECIDE_SEEDS = (10, 15, 20, 30, 40, 60, 80)
+DECIDE_RESAMPLES = 400
+#: what extra seeds cost: core-seconds of one 5000-episode run (the default study, 240 runs,
+#: took 68 min 57 s on 2 cores: 34.5 s a run), and the extra runs counted affordable (as many
+#: as the default study trains: at most doubling its time)
+RUN_CORE_SECONDS = 35
+EXTRA_RUNS_BUDGET = 240
+#: raddqn coverage: draws of the study's seed count per statistic and population, bootstrap
+#: resamples of each drawn interval (bootstrap methods), and the simulation's seed
+COVERAGE_DRAWS = 20000
+COVERAGE_RESAMPLES = 2000
+COVERAGE_SEED = 29
+#: ... and the share of a population's draws in which a method's interval may be infinite for
+#: the method to be chosen (raddqn.coverage.choose)
+COVERAGE_MAX_INFINITE = 0.01
 PAPER_TOLERANCE = 0.15  #: paper_check: |ours - paper| allowed per Table II cell
 #: the paper's "steeper rise" of improvised sync is judged on the mean reward per step over the
 #: first EARLY_FRACTION of a run's episodes (the first 1000 of 5000)
@@ -40,6 +79,22 @@ NEAR = 1.0
 FIGURE_VARIANT = "best"
 #: episodes between checkpoints of a training run (results do not depend on it)
 CHECKPOINT_EVERY = 500
+#: the workflow option ``extra_seeds`` (not in the default study): the cases whose cells get
+#: ``count`` more seeds, the seeds being the first ``count`` integers from EXTRA_SEED_START that
+#: are not among the study's ``seeds`` (raddqn.study.extra_seeds)
+EXTRA_SEED_START = 10001
+EXTRA_SEEDS = {"cases": [], "count": 0}
+
+
+def extra_seeds(count: int, seeds=RELEASE_SEEDS) -> list[int]:
+    """The ``count`` extra seeds of the workflow option ``extra_seeds``: the integers from
+    :data:`EXTRA_SEED_START` upwards that are not in ``seeds``."""
+    out, s = [], EXTRA_SEED_START
+    while len(out) < count:
+        if s not in set(seeds):
+            out.append(s)
+        s += 1
+    return out
 
 
 def workflow_defaults() -> dict:
@@ -54,8 +109,12 @@ def workflow_defaults() -> dict:
         "window": WINDOW,
         "table2_cases": list(TABLE2_CASES),
         "dnc": {"last_episodes": DNC_LAST_EPISODES, "min_win_rate": DNC_MIN_WIN_RATE},
-        "bootstrap": {"resamples": BOOTSTRAP_RESAMPLES, "confidence": CONFIDENCE,
-                      "seed": BOOTSTRAP_SEED},
+        "intervals": {"method": INTERVAL_METHOD, "greedy_method": GREEDY_METHOD,
+                      "effect_method": EFFECT_METHOD, "confidence": CONFIDENCE,
+                      "resamples": BOOTSTRAP_RESAMPLES, "seed": BOOTSTRAP_SEED},
+        "stability": {"level": STABILITY_LEVEL, "resamples": STABILITY_RESAMPLES,
+                      "seed": STABILITY_SEED},
+        "extra_seeds": {"cases": list(EXTRA_SEEDS["cases"]), "count": EXTRA_SEEDS["count"]},
         "paper_tolerance": PAPER_TOLERANCE,
         "figure_variant": FIGURE_VARIANT,
     }
