@@ -17,7 +17,8 @@ from .cases import _one_line
 from .fused import STEPS, resolve_step
 from .reward import MODES, RewardConfig
 
-__all__ = ["EXIT_USAGE", "SEED_LIMIT", "UsageError", "Parser", "positive_int", "probability",
+__all__ = ["EXIT_USAGE", "SEED_LIMIT", "UsageError", "Parser", "positive_int", "nonnegative_int",
+           "probability",
            "seed", "seed_problem", "yaml_problem", "read_yaml", "add_cases_flag",
            "add_reward_flags", "resolve_device", "one_line", "add_step_flag", "checked_step"]
 
@@ -51,6 +52,14 @@ def positive_int(text: str) -> int:
     v = _number(text, int, "a positive integer")
     if v < 1:
         raise argparse.ArgumentTypeError(f"must be at least 1, got {v}")
+    return v
+
+
+def nonnegative_int(text: str) -> int:
+    """argparse type: an integer >= 0."""
+    v = _number(text, int, "an integer")
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"must be at least 0, got {v}")
     return v
 
 
