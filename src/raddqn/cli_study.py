@@ -1,5 +1,6 @@
 """The study commands of ``raddqn`` (the workflow's aggregation, tables and checks stages):
-``summarize``, ``concat``, ``table2``, ``compare``, ``check`` and ``paper-check``, and
+``summarize``, ``concat``, ``table2``, ``compare``, ``check`` and ``paper-check``, ``coverage``
+(the intervals' measured coverage), and
 ``bundle`` (the published results as data), ``progress`` (where a long training study stands) and ``regreedy`` (greedy.json again from
 a finished run's saved network).
 
@@ -32,8 +33,11 @@ from .check import (
     summary_fingerprint,
     write_exact,
 )
-from .cli_common import UsageError, add_cases_flag, positive_int, probability
+from .cli_common import UsageError, add_cases_flag, nonnegative_int, positive_int, probability
 from .compare import paper_check, paper_comparison
+from .coverage import STATISTICS as COVERAGE_STATISTICS
+from .coverage import quiet_coverage_table
+from .coverage import to_markdown as coverage_markdown
 from .data import data_file
 from .fidelity import default_fidelity_path, load_fidelity, to_csv
 from .fidelity import to_markdown as fidelity_markdown
@@ -41,23 +45,33 @@ from .figures import FIGURES, Results, draw
 from .fingerprint import describe, fingerprint_id, machine_fingerprint
 from .fused import resolve_step
 from .greedy import recompute_greedy
-from .hyper import EXPLORATIONS, SYNCS, VARIANTS
+from .hyper import EXPLORATIONS, RELEASE_SEEDS, SYNCS, VARIANTS
 from .power import check_power
 from .results import atomic_write, run_progress, write_greedy
+from .stats import INTERVAL_METHODS
 from .study import (
     BOOTSTRAP_RESAMPLES,
     BOOTSTRAP_SEED,
     CONFIDENCE,
+    COVERAGE_DRAWS,
+    COVERAGE_RESAMPLES,
+    COVERAGE_SEED,
     DNC_LAST_EPISODES,
     DNC_MIN_WIN_RATE,
+    EFFECT_METHOD,
     FIGURE_VARIANT,
+    GREEDY_METHOD,
+    INTERVAL_METHOD,
     PAPER_CASES,
     PAPER_TOLERANCE,
+    STABILITY_LEVEL,
+    STABILITY_RESAMPLES,
+    STABILITY_SEED,
     TABLE2_CASES,
     WINDOW,
 )
 from .summary import summarize_case, write_table
-from .tables import METRICS, read_paper_table, table2, to_latex, to_markdown
+from .tables import INTERVAL_NAMES, METRICS, read_paper_table, table2, to_latex, to_markdown
 
 __all__ = ["add_study_commands"]
 
@@ -125,13 +139,15 @@ def cmd_table2(args) -> int:
                 f"{args.dnc_last} episodes below {args.dnc_win:.0%}, or a final greedy path "
                 "that misses the exit).")
     for name, (metric, definition) in METRICS.items():
-        t = table2(runs, metric, args.cases, args.confidence, args.resamples, args.seed)
+        method = args.interval if name == "main" else args.greedy_interval
+        t = table2(runs, metric, args.cases, args.confidence, args.resamples, args.seed, method)
         stem = args.out_prefix + ("" if name == "main" else f"_{name}")
         title = "Table II" + ("" if name == "main" else ", final greedy policy")
         caption = (f"{definition[0].upper()}{definition[1:]}, mean over seeds "
-                   f"[{args.confidence:.0%} bootstrap CI] per exploration and sync variant. "
-                   + dnc_rule)
-        for ext, text in ((".md", to_markdown(t, title, definition, args.confidence, dnc_rule)),
+                   f"[{args.confidence:.0%} {INTERVAL_NAMES[method]} CI] per exploration "
+                   "and sync variant. " + dnc_rule)
+        for ext, text in ((".md", to_markdown(t, title, definition, args.confidence, dnc_rule,
+                                              method=method)),
                           (".tex", to_latex(t, caption))):
             atomic_write(Path(stem + ext), lambda p, text=text: Path(p).write_text(text))
         atomic_write(Path(stem + ".csv"), lambda p, t=t: t.to_csv(p, index=False,
@@ -154,8 +170,39 @@ def cmd_compare(args) -> int:
             raise UsageError(f"{args.episodes}: {str(e).splitlines()[0]}") from None
     screened = [c for c in t["case"].unique() if get_case(c, args.cases).screened]
     text = paper_comparison(runs, t, paper, gts, args.confidence, episodes, args.window,
-                            screened, args.resamples, args.seed)
+                            screened, args.resamples, args.seed, args.interval,
+                            args.greedy_interval, args.effect_interval, args.stability_level,
+                            args.stability_resamples, args.stability_seed)
     atomic_write(Path(args.out), lambda p: Path(p).write_text(text))
+    return 0
+
+
+COVERAGE_POPULATION = "benchmarks/data/coverage_population.csv"  #: raddqn coverage's default
+
+
+def cmd_coverage(args) -> int:
+    paths = sorted(Path(args.results).glob("summary/*/runs.csv"))
+    if not paths:
+        raise UsageError(f"--results {args.results}: no summary/CASE/runs.csv under it (the "
+                         "published bundle paper_figures/data, or a workflow's results root)")
+    runs = pd.concat([_csv(p) for p in paths], ignore_index=True)
+    cols = ["case", "exploration", "sync", "seed"] + [c for c, _ in COVERAGE_STATISTICS.values()]
+    _need(runs, paths[0], cols)
+    many = None
+    if args.population != "none":
+        many = _csv(args.population)
+        _need(many, args.population, cols)
+        if len(many) < 10:
+            raise UsageError(f"{args.population}: {len(many)} runs: a population needs at least "
+                             "10")
+    table = quiet_coverage_table(runs, many, args.seeds, args.draws, args.confidence,
+                                 args.resamples, args.seed)
+    text = coverage_markdown(table, args.confidence)
+    print(text, end="")
+    if args.out:
+        atomic_write(Path(args.out), lambda p: Path(p).write_text(text))
+    if args.csv:
+        atomic_write(Path(args.csv), lambda p: table.to_csv(p, index=False, float_format="%.6g"))
     return 0
 
 
@@ -372,6 +419,23 @@ def add_study_commands(sub) -> None:
         p.add_argument("--dnc-win", type=probability, default=DNC_MIN_WIN_RATE, metavar="RATE",
                        help=f"DNC test: ... below RATE (default {DNC_MIN_WIN_RATE})")
 
+    def interval_flags(p):
+        p.add_argument("--interval", choices=INTERVAL_METHODS, default=INTERVAL_METHOD,
+                       help="confidence interval of a Table II cell's mean over seeds (the mean "
+                       "reward per step): t (Student's), percentile, bca (scipy.stats.bootstrap) "
+                       f"or bootstrap-t (default {INTERVAL_METHOD}; each default chosen by "
+                       "measured coverage: raddqn coverage)")
+        p.add_argument("--greedy-interval", choices=INTERVAL_METHODS, default=GREEDY_METHOD,
+                       help="the same for Table II greedy's cells (the greedy path's discounted "
+                       f"return; default {GREEDY_METHOD})")
+        p.add_argument("--confidence", type=probability, default=CONFIDENCE,
+                       help=f"level of every interval (default {CONFIDENCE})")
+        p.add_argument("--resamples", type=positive_int, default=BOOTSTRAP_RESAMPLES,
+                       help="resamples of a bootstrap interval (not t; default "
+                       f"{BOOTSTRAP_RESAMPLES})")
+        p.add_argument("--seed", type=nonnegative_int, default=BOOTSTRAP_SEED,
+                       help=f"seed of those resamples (default {BOOTSTRAP_SEED})")
+
     def window_flag(p):
         p.add_argument("--window", type=positive_int, default=WINDOW,
                        help=f"moving-average window in episodes (default {WINDOW})")
@@ -399,9 +463,7 @@ def add_study_commands(sub) -> None:
                    help=f"table rows (default {' '.join(TABLE2_CASES)})")
     p.add_argument("--out-prefix", default="results/table2",
                    help="writes PREFIX.{csv,md,tex} and PREFIX_greedy.{csv,md,tex}")
-    p.add_argument("--confidence", type=probability, default=CONFIDENCE)
-    p.add_argument("--resamples", type=positive_int, default=BOOTSTRAP_RESAMPLES)
-    p.add_argument("--seed", type=int, default=BOOTSTRAP_SEED, help="bootstrap seed")
+    interval_flags(p)
     dnc_flags(p)
     p.set_defaults(func=cmd_table2)
 
@@ -414,12 +476,52 @@ def add_study_commands(sub) -> None:
     p.add_argument("--episodes", metavar="CSV",
                    help="the summary's episodes.csv.gz (for the convergence-speed claim)")
     window_flag(p)
-    p.add_argument("--confidence", type=probability, default=CONFIDENCE)
-    p.add_argument("--resamples", type=positive_int, default=BOOTSTRAP_RESAMPLES)
-    p.add_argument("--seed", type=int, default=BOOTSTRAP_SEED, help="bootstrap seed")
+    interval_flags(p)
+    p.add_argument("--effect-interval", choices=INTERVAL_METHODS, default=EFFECT_METHOD,
+                   help="confidence interval of the early-rise effect (improvised minus vanilla "
+                   "sync over six cells): t (Welch's), percentile, bca or bootstrap-t (default "
+                   f"{EFFECT_METHOD}, chosen by measured coverage: raddqn coverage)")
+    p.add_argument("--stability-level", type=probability, default=STABILITY_LEVEL,
+                   metavar="SHARE", help="a verdict is printed when at least SHARE of the seed "
+                   "resamples give it, else 'inconclusive with N seeds' (default "
+                   f"{STABILITY_LEVEL})")
+    p.add_argument("--stability-resamples", type=positive_int, default=STABILITY_RESAMPLES,
+                   metavar="N", help="resamples of the seeds (each cell's, with replacement) "
+                   f"each verdict is judged on again (default {STABILITY_RESAMPLES})")
+    p.add_argument("--stability-seed", type=nonnegative_int, default=STABILITY_SEED,
+                   help=f"seed of those resamples (default {STABILITY_SEED})")
     p.add_argument("--out", default="results/paper_comparison.md")
     add_cases_flag(p)
     p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser("coverage", help="how often each interval method covers the truth with "
+                       "the study's seeds, by simulation from the bundle's runs (a few minutes)",
+                       description="Draw --seeds seeds many times from populations built from "
+                       "runs we have (the bundle's per-seed values standardised and pooled; each "
+                       "cell's own seeds; one cell trained with many seeds, --population; a "
+                       "normal reference) and print, per statistic (a Table II cell, a Table II "
+                       "greedy cell, the early-rise effect of six cells) and population, the "
+                       "share of draws whose interval holds the population's mean, for every "
+                       "interval method (raddqn.coverage). docs/results.md states the numbers.")
+    p.add_argument("--results", default="paper_figures/data", metavar="DIR",
+                   help="the runs: DIR/summary/*/runs.csv (default the published bundle)")
+    p.add_argument("--population", default=COVERAGE_POPULATION, metavar="CSV",
+                   help="per-run summary of one cell trained with many seeds, or none (default "
+                   f"{COVERAGE_POPULATION})")
+    p.add_argument("--seeds", type=positive_int, default=len(RELEASE_SEEDS),
+                   help=f"seeds per drawn cell (default {len(RELEASE_SEEDS)}, the study's)")
+    p.add_argument("--draws", type=positive_int, default=COVERAGE_DRAWS,
+                   help=f"draws per statistic and population (default {COVERAGE_DRAWS})")
+    p.add_argument("--confidence", type=probability, default=CONFIDENCE,
+                   help=f"level of the intervals (default {CONFIDENCE})")
+    p.add_argument("--resamples", type=positive_int, default=COVERAGE_RESAMPLES,
+                   help="resamples of each bootstrap interval drawn (default "
+                   f"{COVERAGE_RESAMPLES})")
+    p.add_argument("--seed", type=nonnegative_int, default=COVERAGE_SEED,
+                   help=f"seed of the simulation (default {COVERAGE_SEED})")
+    p.add_argument("--out", metavar="MD", help="also write the table here (Markdown)")
+    p.add_argument("--csv", metavar="CSV", help="also write every number here")
+    p.set_defaults(func=cmd_coverage)
 
     p = sub.add_parser("check", help="the CI check: the quick grid's numbers against the "
                        "committed references, exactly on a known machine, else statistically "

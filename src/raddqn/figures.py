@@ -6,8 +6,10 @@ target name (``paper_figures/NAME.png``) to the cases it needs and the function 
 :data:`CAPTIONS` holds the paper's captions adapted to what we show.
 
 Conventions: the paper's frame (x right, y up), S and E marked, sources as stars; curves are
-moving averages over ``window`` episodes, averaged over seeds, with a 95 % t-interval band over
-seeds (the paper shows single runs).
+moving averages over ``window`` episodes, averaged over seeds, with a band of the study's
+confidence interval over seeds at each episode (:func:`raddqn.stats.combination_intervals`:
+:data:`raddqn.study.INTERVAL_METHOD` at :data:`raddqn.study.CONFIDENCE`, 95 % Student t; the
+paper shows single runs).
 """
 
 from __future__ import annotations
@@ -26,8 +28,8 @@ from .figure_data import BAND, NAME, SKIP, write_figure_data
 from .hyper import VARIANTS, variant_label
 from .results import atomic_write
 from .reward import RewardConfig, exposure_field, path_exposure, reward_field
-from .stats import moving_average
-from .study import FIGURE_VARIANT, PAPER_CASES, WINDOW
+from .stats import combination_intervals, moving_average
+from .study import CONFIDENCE, FIGURE_VARIANT, INTERVAL_METHOD, PAPER_CASES, WINDOW
 from .tables import CASE_LABELS, table2
 
 __all__ = ["FIGURES", "CAPTIONS", "Results", "draw"]
@@ -42,8 +44,6 @@ DIJKSTRA = {"color": "cyan"}
 DIJKSTRA_STYLES = ("-", "--", ":")
 OPTIMUM = {"color": "lime", "ls": "--"}
 TRAINED = {"color": "black", "ls": "--"}  # with a white outline, visible on dark and light cells
-T95 = {1: 12.71, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306,
-       9: 2.262, 10: 2.228}
 
 
 def episodes_file(summary_dir) -> Path:
@@ -207,16 +207,16 @@ def _ground_truth_paths(ax, gt, dijkstra_label="Dijkstra path"):
 
 def _band(ax, curves: np.ndarray, x=None, label=None, colour=None, lw=1.4, ls="-",
           clip=None, alpha=0.2):
-    """Mean over rows with a 95 % t-interval band (rows are seeds), clipped to ``clip``."""
+    """Mean over rows (seeds) with the study's confidence interval over them at each column as
+    a band, clipped to ``clip``."""
     curves = np.atleast_2d(curves)
     x = np.arange(1, curves.shape[1] + 1) if x is None else x
-    mean = np.nanmean(curves, 0)
+    mean = curves.mean(0)
     (line,) = ax.plot(x, mean, label=label, color=colour, lw=lw, ls=ls,
                       marker="." if len(x) <= 3 else None)  # a curve of one point stays visible
     n = curves.shape[0]
     if n > 1:
-        half = T95.get(n - 1, 1.96) * np.nanstd(curves, 0, ddof=1) / math.sqrt(n)
-        lo, hi = mean - half, mean + half
+        _, lo, hi = combination_intervals([curves.T], [1.0], CONFIDENCE, INTERVAL_METHOD)
         if clip is not None:
             lo, hi = np.clip(lo, *clip), np.clip(hi, *clip)
         poly = ax.fill_between(x, lo, hi, color=colour, alpha=alpha, lw=0)

@@ -8,7 +8,8 @@ Two tables, from the per-run summary (:mod:`raddqn.summary`):
   policy's greedy path from S, the paper's caption's "sum of discounted rewards per episode after
   training".
 
-Each cell is the mean over seeds, a percentile-bootstrap confidence interval of the mean and the
+Each cell is the mean over seeds, a confidence interval of the mean (each table's method chosen
+by measured coverage, :data:`METHODS`: Student's t for both; :mod:`raddqn.stats`) and the
 interquartile mean. A run did not converge (DNC) when its win rate over its last episodes is
 below the configured rate or its greedy path misses the exit; a cell is DNC when more than half
 of its seeds are.
@@ -18,13 +19,15 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pandas as pd
 
 from .hyper import VARIANTS, variant_label
-from .stats import bootstrap_ci, iqm
-from .study import BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, CONFIDENCE
+from .stats import INTERVAL_METHODS, combination_intervals
+from .study import BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, CONFIDENCE, GREEDY_METHOD, INTERVAL_METHOD
 
-__all__ = ["CASE_LABELS", "METRICS", "table2", "best_variants", "cis_overlap", "fmt",
+__all__ = ["CASE_LABELS", "METRICS", "INTERVAL_NAMES", "cell_statistics", "table2",
+           "resampled_table2", "best_variants", "cis_overlap", "fmt",
            "to_markdown", "to_latex", "read_paper_table"]
 
 CASE_LABELS = {"case1": "Case I", "case2": "Case II", "case3": "Case III", "case4": "Case IV",
@@ -39,22 +42,78 @@ METRICS = {
 }
 
 
+#: each table's interval method (raddqn.study): its metric -> method; other metrics: the main's
+METHODS = {METRICS["main"][0]: INTERVAL_METHOD, METRICS["greedy"][0]: GREEDY_METHOD}
+#: how the tables name each interval method
+INTERVAL_NAMES = {"t": "Student t", "percentile": "percentile-bootstrap", "bca": "BCa bootstrap",
+                  "bootstrap-t": "bootstrap-t"}
+assert set(INTERVAL_NAMES) == set(INTERVAL_METHODS)
+
+
+def cell_statistics(values: np.ndarray, dnc: np.ndarray, confidence: float = CONFIDENCE,
+                    resamples: int = BOOTSTRAP_RESAMPLES, seed: int = BOOTSTRAP_SEED,
+                    method: str = INTERVAL_METHOD) -> dict:
+    """One Table II cell's statistics for many draws of its seeds at once: ``values`` and
+    ``dnc`` are (draws, seeds) arrays (one row: the cell as measured). Returns arrays of shape
+    (draws,): mean, ci_low, ci_high, iqm (the mean after cutting floor(n / 4) values at each
+    end, rliable's), n_seeds, dnc_seeds and dnc (more than half of the seeds did not
+    converge)."""
+    values = np.asarray(values, dtype=float)
+    rows, n = values.shape
+    if n == 0:
+        nan = np.full(rows, math.nan)
+        zero = np.zeros(rows, dtype=int)
+        return {"mean": nan, "ci_low": nan, "ci_high": nan, "iqm": nan, "n_seeds": zero,
+                "dnc_seeds": zero, "dnc": np.zeros(rows, dtype=bool)}
+    mean, lo, hi = combination_intervals([values], [1.0], confidence, method, resamples, seed)
+    k = n // 4
+    n_dnc = np.asarray(dnc, dtype=bool).sum(1)
+    return {"mean": mean, "ci_low": lo, "ci_high": hi,
+            "iqm": np.sort(values, axis=1)[:, k:n - k].mean(1), "n_seeds": np.full(rows, n),
+            "dnc_seeds": n_dnc, "dnc": n_dnc > n / 2}
+
+
 def table2(runs: pd.DataFrame, metric: str, cases, confidence: float = CONFIDENCE,
-           resamples: int = BOOTSTRAP_RESAMPLES, seed: int = BOOTSTRAP_SEED) -> pd.DataFrame:
-    """Long table: one row per (case, exploration, sync) with mean, ci_low, ci_high, iqm,
-    n_seeds, dnc_seeds and dnc (more than half of the seeds did not converge)."""
+           resamples: int = BOOTSTRAP_RESAMPLES, seed: int = BOOTSTRAP_SEED,
+           method: str | None = None) -> pd.DataFrame:
+    """Long table: one row per (case, exploration, sync) with mean, ci_low, ci_high (the
+    ``confidence`` interval of the mean by ``method``; None: the metric's, :data:`METHODS`),
+    iqm, n_seeds, dnc_seeds and dnc (more than half of the seeds did not converge)."""
+    method = method or METHODS.get(metric, INTERVAL_METHOD)
+    cells = runs.groupby(["case", "exploration", "sync"], sort=False).indices
+    x, d = runs[metric].to_numpy(dtype=float), runs["dnc"].astype(bool).to_numpy()
     rows = []
     for case in cases:
         for e, s in VARIANTS:
-            sel = runs[(runs["case"] == case) & (runs["exploration"] == e) & (runs["sync"] == s)]
-            vals = sel[metric].to_numpy(dtype=float)
-            lo, hi = bootstrap_ci(vals, confidence, resamples, seed)
-            n_dnc = int(sel["dnc"].astype(bool).sum())
+            pos = cells.get((case, e, s), np.zeros(0, dtype=int))
+            st = cell_statistics(x[pos][None], d[pos][None], confidence, resamples, seed,
+                                 method)
             rows.append({"case": case, "exploration": e, "sync": s,
-                         "mean": float(vals.mean()) if len(vals) else math.nan,
-                         "ci_low": lo, "ci_high": hi, "iqm": iqm(vals), "n_seeds": len(vals),
-                         "dnc_seeds": n_dnc, "dnc": bool(len(vals) and n_dnc > len(vals) / 2)})
+                         **{k: v[0].item() for k, v in st.items()}})
     return pd.DataFrame(rows)
+
+
+def resampled_table2(draws, metric: str, cases, confidence: float = CONFIDENCE,
+                     resamples: int = BOOTSTRAP_RESAMPLES, seed: int = BOOTSTRAP_SEED,
+                     method: str | None = None) -> list[pd.DataFrame]:
+    """:func:`table2` of every resample of a :class:`raddqn.stability.SeedResamples`, each
+    cell's statistics computed for all resamples at once."""
+    method = method or METHODS.get(metric, INTERVAL_METHOD)
+    cols = {k: [] for k in ("case", "exploration", "sync", "mean", "ci_low", "ci_high", "iqm",
+                            "n_seeds", "dnc_seeds", "dnc")}
+    for case in cases:
+        for e, s in VARIANTS:
+            st = cell_statistics(draws.values((case, e, s), metric),
+                                 draws.values((case, e, s), "dnc").astype(bool), confidence,
+                                 resamples, seed, method)
+            for k in ("case", "exploration", "sync"):
+                cols[k].append({"case": case, "exploration": e, "sync": s}[k])
+            for k, v in st.items():
+                cols[k].append(v)
+    keys = {k: cols[k] for k in ("case", "exploration", "sync")}
+    stats = {k: np.stack(cols[k], axis=1) for k in cols if k not in keys}
+    return [pd.DataFrame({**keys, **{k: v[b] for k, v in stats.items()}})
+            for b in range(draws.resamples)]
 
 
 def fmt(x, digits: int = 2) -> str:
@@ -107,7 +166,7 @@ def _grid(t: pd.DataFrame, fmt) -> list[list[str]]:
 
 
 def to_markdown(t: pd.DataFrame, title: str, definition: str, confidence: float,
-                dnc_rule: str, digits: int = 2) -> str:
+                dnc_rule: str, digits: int = 2, method: str = INTERVAL_METHOD) -> str:
     best = _best(t)
     n = sorted(set(t["n_seeds"]))
     head = "| case | " + " | ".join(variant_label(v) for v in VARIANTS) + " |"
@@ -121,9 +180,10 @@ def to_markdown(t: pd.DataFrame, title: str, definition: str, confidence: float,
         return fmt(r["iqm"], digits)
 
     lines = [f"# {title}", "", f"Metric: {definition}. Each cell: mean over "
-             f"{'/'.join(map(str, n))} seeds [{confidence:.0%} percentile-bootstrap confidence "
-             f"interval of the mean]; in bold the best non-DNC variant of each case and every non-DNC "
-             f"variant whose interval overlaps its (a tie). {dnc_rule}",
+             f"{'/'.join(map(str, n))} seeds [{confidence:.0%} {INTERVAL_NAMES[method]} confidence "
+             f"interval of the mean; its coverage with few seeds, measured: docs/results.md, "
+             f"\"How sure the intervals are\"]; in bold the best non-DNC variant of each case "
+             f"and every non-DNC variant whose interval overlaps its (a tie). {dnc_rule}",
              "", head, sep]
     lines += ["| " + " | ".join(row) + " |" for row in _grid(t, main_cell)]
     lines += ["", "Interquartile mean over seeds (rliable's IQM):", "", head, sep]
