@@ -14,6 +14,7 @@ from raddqn.compare import (
     episodes_to_target,
     faster_to_target,
     improvised_early_effect,
+    judged_claims,
     paper_comparison,
     paper_in_ci,
     paths_change,
@@ -22,6 +23,7 @@ from raddqn.compare import (
     verdict,
 )
 from raddqn.hyper import VARIANTS, variant_label
+from raddqn.stability import SeedResamples, seeds_label, shown_verdict
 from raddqn.tables import best_variants, fmt, table2, to_markdown
 
 DIAG = [[i, 9 - i] for i in range(10)]
@@ -269,3 +271,201 @@ def test_lower_moving_variance_flips_the_convergence_claim():
     assert _claim(runs, t, {}, name) == "holds"
     runs = _runs(moving_sd_late={v: 0.4 - x for v, x in sd.items()})
     assert _claim(runs, t, {}, name) == "does not hold"
+
+
+# ------------------------------------------------------------------- stability of verdicts --
+def _judged(runs, name, gts=None, resamples=300, **kw):
+    """The claim's row of judged_claims on synthetic runs (Table II of the runs' cases)."""
+    cases = list(dict.fromkeys(runs["case"]))
+    rows = judged_claims(runs, cases, gts or {}, stability_resamples=resamples, resamples=1000,
+                         decide=kw.pop("decide", False), **kw)
+    return next(r for r in rows if r["claim"] == name)
+
+
+def _stable(r, verdict):
+    assert r["verdict"] == verdict and r["shown"] == verdict and r["share"] >= 0.9, r
+
+
+def _unstable(r, verdict, seeds="5"):
+    assert r["verdict"] == verdict and r["share"] < 0.9, r
+    assert r["shown"] == f"inconclusive with {seeds} seeds", r
+
+
+def _rad(by_cell: dict, default):
+    """Per-variant values over 5 seeds: the RadDQN cells from by_cell (in order), vanilla's
+    default."""
+    rad = [v for v in VARIANTS if v[0] in ("restricted", "partial")]
+    out = {v: default for v in VARIANTS}
+    out.update(dict(zip(rad, by_cell, strict=True)))
+    return out
+
+
+def test_shown_verdict_flips_at_the_stability_level():
+    assert shown_verdict("holds", 0.9, "5") == "holds"
+    assert shown_verdict("holds", 0.899, "5") == "inconclusive with 5 seeds"
+    assert shown_verdict("partly", 0.5, "5-15", level=0.4) == "partly"
+    assert shown_verdict("not testable", 0.0, "5") == "not testable"
+    assert seeds_label([5, 5, 5]) == "5" and seeds_label([5, 15, 10]) == "5-15"
+
+
+def test_seed_resamples_are_deterministic_per_cell_and_keep_fixed_cells():
+    runs = _runs(seeds=5, mean_reward_per_step={v: [0.1 * k for k in range(5)] for v in VARIANTS})
+    a, b = SeedResamples(runs, 50, 7), SeedResamples(runs, 50, 7)
+    key = ("case1", "partial", "vanilla")
+    assert (a.positions[key] == b.positions[key]).all() and a.positions[key].shape == (50, 5)
+    cell = set(np.flatnonzero((runs["exploration"] == "partial") & (runs["sync"] == "vanilla")))
+    assert set(a.positions[key].ravel()) <= cell  # a cell's seeds stay in their cell
+    assert len(a.runs(3)) == len(runs)
+    wide = SeedResamples(runs, 10, 7, size={"case1": 12})
+    assert wide.values(key, "mean_reward_per_step").shape == (10, 12)
+    two = pd.concat([runs, runs.assign(case="case2")], ignore_index=True)
+    fixed = SeedResamples(two, 10, 7, only={"case2"})
+    assert (fixed.positions[key] == np.flatnonzero((two["case"] == "case1")
+                                                   & (two["exploration"] == "partial")
+                                                   & (two["sync"] == "vanilla"))).all()
+
+
+def test_stability_of_the_case_i_diagonal():
+    name = "Case I's path follows the S-E diagonal"
+    _stable(_judged(_runs(seeds=5, greedy_frechet=0.0), name), "holds")
+    near = [0.0, 0.0, 0.0, 3.0, 3.0]  # 11 of the 20 RadDQN paths: a bare majority
+    runs = _runs(seeds=5, greedy_frechet=_rad([near, near, near, [0.0, 0.0, 3, 3, 3]], 3.0))
+    _unstable(_judged(runs, name), "holds")
+
+
+def test_stability_of_the_case_ii_right_side():
+    name = "Case II avoids the diagonal and goes round the right side"
+    route = [[x, 9] for x in range(10)] + [[9, y] for y in range(8, -1, -1)]
+    gt2 = {"case2": {"grid_size": 10, "dijkstra": {"path": route}}}
+    right, diag = json.dumps(route), json.dumps(DIAG)
+    _stable(_judged(_runs("case2", 5, greedy_path=right), name, gt2), "holds")
+    mixed = [right, right, right, diag, diag]
+    runs = _runs("case2", 5, greedy_path=_rad([mixed, mixed, mixed, [right, right, diag, diag,
+                                                                       diag]], diag))
+    _unstable(_judged(runs, name, gt2), "holds")
+
+
+def test_stability_of_raddqn_beating_vanilla():
+    name = "Restricted and partially restricted exploration beat vanilla in every case"
+    far = [0.5, 0.51, 0.52, 0.53, 0.54]
+    steady = _runs(seeds=5, mean_reward_per_step=_rad([far] * 4, [0.0, 0.01, 0.02, 0.03, 0.04]))
+    _stable(_judged(steady, name), "holds")
+    # one RadDQN cell's interval clears the vanilla cell's (zero-width at 0) only just
+    edge = [0.02, 0.3, 0.5, 0.7, 0.98]
+    runs = _runs(seeds=5, mean_reward_per_step=_rad([edge, far, far, far], [0.0] * 5))
+    _unstable(_judged(runs, name), "holds")
+
+
+def test_stability_of_case_iv_dnc():
+    name = "Restricted exploration does not converge in Case IV, partially restricted does"
+    dnc = {v: v[0] == "restricted" for v in VARIANTS}
+    _stable(_judged(_runs("case4", 5, dnc=dnc), name), "holds")
+    three = [True, True, True, False, False]  # 3 of 5: DNC, by one seed
+    dnc = {v: three if v[0] == "restricted" else False for v in VARIANTS}
+    _unstable(_judged(_runs("case4", 5, dnc=dnc), name), "holds")
+
+
+def test_stability_of_case_v_finding_both_paths():
+    name = "In Case V the trained agent finds both optimal paths"
+    a, b = [[0, 9], [1, 9], [2, 9]], [[0, 9], [0, 8], [0, 7]]
+    gt5 = {"case5": {"dijkstra": {"paths": [a, b], "path": a}}}
+    ja, jb = json.dumps(a), json.dumps(b)
+    both = _runs("case5", 5, greedy_path=_rad([[ja, jb, ja, jb, ja]] * 4, ja))
+    _stable(_judged(both, name, gt5), "holds")
+    once = _runs("case5", 5, greedy_path=_rad([[jb, ja, ja, ja, ja]] + [[ja] * 5] * 3, ja))
+    _unstable(_judged(once, name, gt5), "holds")  # one run of 20 found path b
+
+
+def test_stability_of_the_strength_variations():
+    name = "The V1-V3 paths change with source strength"
+    far = json.dumps([[x, y - 3] for x, y in DIAG])
+    diag = json.dumps(DIAG)
+    same = pd.concat([_runs("v1", 5, greedy_path=diag), _runs("v2", 5, greedy_path=far)],
+                     ignore_index=True)
+    _stable(_judged(same, name), "holds")
+    split = [far, far, far, diag, diag]  # v2's most frequent path: 11 of 20 far
+    runs = pd.concat([_runs("v1", 5, greedy_path=diag),
+                      _runs("v2", 5, greedy_path=_rad([split, split, split,
+                                                       [far, far, diag, diag, diag]], diag))],
+                     ignore_index=True)
+    _unstable(_judged(runs, name), "holds")
+
+
+def test_stability_of_seed_insensitivity():
+    name = "Training is insensitive to the seed in Case I"
+    steady = _runs(seeds=5, mean_reward_per_step={v: [0.50, 0.51, 0.49, 0.50, 0.50]
+                                                  for v in VARIANTS})
+    _stable(_judged(steady, name), "holds")
+    edge = [0.45, 0.5, 0.5, 0.5, 0.57]  # coefficient of variation 0.086, just below 0.1
+    runs = _runs(seeds=5, mean_reward_per_step={v: edge for v in VARIANTS})
+    _unstable(_judged(runs, name), "holds")
+
+
+def test_stability_of_the_lower_moving_variance():
+    name = ("RadDQN's reward curves converge faster and with lower moving variance than "
+            "vanilla DQN")
+    sd = {v: (0.3 if v[0] == "vanilla" else 0.1) for v in VARIANTS}
+    _stable(_judged(_runs(seeds=5, moving_sd_late=sd), name), "holds")
+    rad, van = [0.1, 0.2, 0.3, 0.4, 0.5], [0.12, 0.22, 0.32, 0.42, 0.52]  # medians 0.30, 0.32
+    runs = _runs(seeds=5, moving_sd_late={v: van if v[0] == "vanilla" else rad
+                                          for v in VARIANTS})
+    _unstable(_judged(runs, name), "holds")
+
+
+def _early5(effects: dict, spread=0.05):
+    """early_reward_per_step per case over 5 seeds: improvised = vanilla + effects[case]."""
+    noise = [-2, -1, 0, 1, 2]
+    return pd.concat([_runs(case, 5, early_reward_per_step={
+        v: [0.1 + (d if v[1] == "improvised" else 0.0) + spread * k for k in noise]
+        for v in VARIANTS}) for case, d in effects.items()], ignore_index=True)
+
+
+IMPROVISED = "Improvised sync gives a steeper early rise in Cases II and III, the opposite in Case V"
+
+
+def test_stability_of_the_improvised_early_rise_and_the_seeds_that_decide_it():
+    _stable(_judged(_early5({"case2": 0.5, "case3": 0.5, "case5": -0.5}), IMPROVISED), "holds")
+    runs = _early5({"case2": 0.07, "case3": 0.5, "case5": -0.5})  # Case II's just excludes 0
+    r = _judged(runs, IMPROVISED, decide=True)
+    _unstable(r, "holds")
+    dec = r["decide"]
+    assert dec["cases"] == ["case2"] and dec["seeds"] >= 10 and dec["share"] >= 0.9
+    assert dec["verdict"] == "holds" and dec["runs"] == 6 * (dec["seeds"] - 5)
+
+
+def test_stability_of_vanilla_failing():
+    name = "Vanilla DQN fails to converge to the best possible path at the end of training"
+    low = [0.2, 0.21, 0.19, 0.2, 0.2]
+    greedy = {v: [1.0] * 5 if v[0] != "vanilla" else low for v in VARIANTS}
+    _stable(_judged(_runs(seeds=5, greedy_discounted_return=greedy), name), "holds")
+    # vanilla S_improv's interval ends just below the best RadDQN cell's (zero-width at 1)
+    greedy[("vanilla", "improvised")] = [0.55, 0.7, 0.8, 0.9, 0.96]
+    _unstable(_judged(_runs(seeds=5, greedy_discounted_return=greedy), name), "holds")
+
+
+def test_an_even_split_is_never_decided():
+    name = "Case I's path follows the S-E diagonal"
+    half = [0.0, 0.0, 3.0, 3.0, 0.0]
+    runs = _runs(seeds=5, greedy_frechet=_rad([half, half, [0.0, 3, 3, 3, 0.0],
+                                                [3.0, 3, 3, 0.0, 0.0]], 3.0))  # 10 of 20
+    r = _judged(runs, name, decide=True)
+    _unstable(r, "partly")
+    assert r["decide"]["seeds"] is None and r["decide"]["cases"] == ["case1"]
+
+
+def test_the_document_prints_inconclusive_verdicts_with_their_stability():
+    runs = _early5({"case2": 0.07, "case3": 0.5, "case5": -0.5})
+    t = table2(runs, "mean_reward_per_step", ["case2", "case3", "case5"], resamples=200)
+    paper = pd.DataFrame({"case": "case2", "exploration": [e for e, _ in VARIANTS],
+                          "sync": [s for _, s in VARIANTS], "value": "0.1", "paper": 0.1,
+                          "paper_dnc": False})
+    text = paper_comparison(runs, t, paper, {}, 0.95, resamples=1000, stability_resamples=200)
+    row = next(ln for ln in text.splitlines() if ln.startswith(f"| {IMPROVISED} |"))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[1] == "**inconclusive with 5 seeds**"
+    assert "of 200 resamples agree" in cells[2] and "seeds per cell of Case II" in cells[2]
+    assert cells[3].startswith("on all seeds: holds; ")
+    assert "| Case I's path follows the S-E diagonal | **not testable** | n/a | " in text
+    # every reward per step 0: every comparison ties, in every resample
+    assert ("| Restricted and partially restricted exploration beat vanilla in every case | "
+            "**does not hold** | 100% of 200 resamples agree | Table II") in text
