@@ -15,7 +15,12 @@
 #   table2_cases     Table II's rows, Cases I-V
 #   dnc              {last_episodes, min_win_rate}: a run "did not converge" when its win rate
 #                    over its last episodes is below the rate or its greedy path misses E
-#   bootstrap        {resamples, confidence, seed} of Table II's confidence intervals
+#   intervals        {method, confidence, resamples, seed} of every confidence interval
+#                    (Student t, chosen by measured coverage: raddqn coverage)
+#   stability        {level, resamples, seed}: the comparison's verdicts judged again on seed
+#                    resamples; below level, "inconclusive with N seeds"
+#   extra_seeds      {cases, count}: more seeds for some cases (not in the default study;
+#                    config/decide.yaml)
 #   paper_tolerance  paper_check: |ours - paper| allowed per Table II cell
 #   figure_variant   the variant that single-variant figures show
 

@@ -3,7 +3,8 @@ description: Configuration of the RadDQN study workflow (config/config.yaml).
 type: object
 additionalProperties: false
 required: [cases_file, results, cases, explorations, syncs, seeds, episodes, grouping, device, step,
-           threads, checkpoint_every, window, table2_cases, dnc, bootstrap, reference,
+           threads, checkpoint_every, window, table2_cases, dnc, intervals, stability,
+           extra_seeds, reference,
            paper_tolerance, figures_dir, figure_variant, published, reference_exact, check_mode]
 properties:
   cases_file: {type: string, minLength: 1, description: the scenario catalogue}
@@ -51,14 +52,36 @@ properties:
     properties:
       last_episodes: {type: integer, minimum: 1}
       min_win_rate: {type: number, minimum: 0, maximum: 1}
-  bootstrap:
+  intervals:
     type: object
     additionalProperties: false
-    required: [resamples, confidence, seed]
+    required: [method, greedy_method, effect_method, confidence, resamples, seed]
     properties:
-      resamples: {type: integer, minimum: 100}
+      method: {enum: [t, percentile, bca, bootstrap-t]}
+      greedy_method: {enum: [t, percentile, bca, bootstrap-t]}
+      effect_method: {enum: [t, percentile, bca, bootstrap-t]}
       confidence: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+      resamples: {type: integer, minimum: 100}
       seed: {type: integer, minimum: 0}
+  stability:
+    type: object
+    additionalProperties: false
+    required: [level, resamples, seed]
+    properties:
+      level: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+      resamples: {type: integer, minimum: 1}
+      seed: {type: integer, minimum: 0}
+  extra_seeds:
+    type: object
+    additionalProperties: false
+    required: [cases, count]
+    description: more seeds for some cases (not in the default study; raddqn.study.extra_seeds)
+    properties:
+      cases:
+        type: array
+        uniqueItems: true
+        items: {type: string}
+      count: {type: integer, minimum: 0}
   reference: {type: string}
   reference_exact: {type: string}
   check_mode: {enum: [auto, exact, statistical]}

@@ -17,7 +17,7 @@ try:
     from raddqn.bundle import BundleError, verify as verify_bundle
     from raddqn.cases import get_case
     from raddqn.hyper import Hyper
-    from raddqn.study import workflow_defaults
+    from raddqn.study import extra_seeds, workflow_defaults
 except ImportError as e:
     sys.exit(f"config error: the workflow needs the raddqn package importable ({e}); "
              "install it with `pip install -e .` in the environment that runs snakemake")
@@ -80,7 +80,7 @@ def _typed(v):
     return t if t is None or isinstance(t, (int, float, bool)) else v
 
 
-for _k in ("seeds", "hyper", "case_hyper", "dnc", "bootstrap"):
+for _k in ("seeds", "hyper", "case_hyper", "dnc", "intervals", "stability", "extra_seeds"):
     if isinstance(config.get(_k), (list, dict)):
         config[_k] = _typed(config[_k])
 # the study's keys that the config file leaves out take the package's defaults (a mapping such
@@ -123,6 +123,18 @@ for _field, _ids in (("cases", CASES), ("table2_cases", TABLE_CASES),
 for _c in TABLE_CASES:
     if _c not in CASES:
         _config_error("table2_cases", f"case {_c!r} is not in cases, so it is not trained")
+# extra_seeds (not in the default study): `count` more seeds for the cells of `cases`, the
+# seeds from raddqn.study.extra_seeds (never one of `seeds`)
+EXTRA_CASES = list(config["extra_seeds"]["cases"]) if config["extra_seeds"]["count"] else []
+EXTRA_SEEDS = extra_seeds(config["extra_seeds"]["count"], SEEDS) if EXTRA_CASES else []
+for _c in config["extra_seeds"]["cases"]:
+    if _c not in CASES:
+        _config_error("extra_seeds/cases", f"case {_c!r} is not in cases, so it is not trained")
+
+
+def case_seeds(case):
+    """The seeds of each of a case's cells: `seeds`, and the extra seeds where it has them."""
+    return SEEDS + (EXTRA_SEEDS if case in EXTRA_CASES else [])
 
 
 def case_hyper(case):
@@ -176,6 +188,10 @@ for _c in CASES:
 PUBLISHED = (config.get("published") or "").rstrip("/") or None
 FIGURES_DIR = config["figures_dir"].rstrip("/")
 if PUBLISHED:
+    if EXTRA_CASES:
+        _config_error("extra_seeds", f"the bundle {PUBLISHED} holds no extra seeds (draw from "
+                      "it with extra_seeds {cases: [], count: 0}; train extra seeds without "
+                      "`published`)")
     try:
         _prov = verify_bundle(PUBLISHED)["provenance"]
     except BundleError as e:
@@ -209,7 +225,8 @@ def case_ground_truth(case):
 
 
 def case_visits(case):
-    return [f"{DATA}/runs/{case}/{v}/seed{s}/visits.npz" for v in VARIANTS for s in SEEDS]
+    return [f"{DATA}/runs/{case}/{v}/seed{s}/visits.npz" for v in VARIANTS
+            for s in case_seeds(case)]
 
 
 def run_dir(case, variant, seed):
@@ -221,7 +238,7 @@ def run_files(case, variant, seed, files=RUN_FILES):
 
 
 def case_runs(case, files=RUN_FILES):
-    return [p for v in VARIANTS for s in SEEDS for p in run_files(case, v, s, files)]
+    return [p for v in VARIANTS for s in case_seeds(case) for p in run_files(case, v, s, files)]
 
 
 def set_flags(case):
@@ -265,10 +282,15 @@ def group_runs(wc):
     return [f"{wc.case}/{v}/seed{s}" for v in variants for s in seeds]
 
 
-def train_minutes(wc, attempt):
+def extra_runs(wc):
+    """Names CASE/VARIANT/seedSEED of a case's extra-seed runs (rule train_extra)."""
+    return [f"{wc.case}/{v}/seed{s}" for v in VARIANTS for s in EXTRA_SEEDS]
+
+
+def train_minutes(wc, attempt, runs=None):
     # generous wall-time estimate for a cluster: about 1.2 ms per run and move on one core,
     # at most 31 moves per episode
-    n = len(group_runs(wc))
+    n = len(runs or group_runs(wc))
     return max(10, int(n * config["episodes"] * 31 * 1.2e-3 / 60 / config["threads"]) * attempt)
 
 

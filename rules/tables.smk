@@ -26,12 +26,13 @@ rule table2:
     params:
         prefix=lambda wc, output: output.csv[:-len(".csv")],
         cases=" ".join(TABLE_CASES),
-        b=config["bootstrap"],
+        i=config["intervals"],
         dnc=config["dnc"],
     shell:
         "raddqn table2 --runs {input.runs} --cases {params.cases} --out-prefix {params.prefix} "
-        "--confidence {params.b[confidence]} --resamples {params.b[resamples]} "
-        "--seed {params.b[seed]} --dnc-last {params.dnc[last_episodes]} "
+        "--interval {params.i[method]} --greedy-interval {params.i[greedy_method]} "
+        "--confidence {params.i[confidence]} --resamples {params.i[resamples]} "
+        "--seed {params.i[seed]} --dnc-last {params.dnc[last_episodes]} "
         "--dnc-win {params.dnc[min_win_rate]} > {log} 2>&1"
 
 
@@ -57,12 +58,16 @@ rule paper_comparison:
     params:
         cases=config["cases_file"],
         window=config["window"],
-        b=config["bootstrap"],
+        i=config["intervals"],
+        st=config["stability"],
     shell:
         "raddqn compare --runs {input.runs} --episodes {input.episodes} --table {input.table} "
         "--paper {input.paper} --ground-truth {input.ground_truth} --window {params.window} "
-        "--confidence {params.b[confidence]} --resamples {params.b[resamples]} "
-        "--seed {params.b[seed]} --cases {params.cases} --out {output} > {log} 2>&1"
+        "--interval {params.i[method]} --greedy-interval {params.i[greedy_method]} "
+        "--effect-interval {params.i[effect_method]} --confidence {params.i[confidence]} "
+        "--resamples {params.i[resamples]} --seed {params.i[seed]} "
+        "--stability-level {params.st[level]} --stability-resamples {params.st[resamples]} "
+        "--stability-seed {params.st[seed]} --cases {params.cases} --out {output} > {log} 2>&1"
 
 
 rule fidelity_table:

@@ -2,6 +2,7 @@
 #
 # config `grouping` picks the jobs: one per case (default), per case x variant, or per run.
 # Grouping changes no run's numbers; a killed job resumes its runs from their checkpoints.
+# The extra seeds of config `extra_seeds` (not in the default study) train as one job per case.
 
 rule train:
     output:
@@ -35,3 +36,38 @@ rule train:
         "--episodes {params.episodes} {params.sets} --cases {params.cases} "
         "--device {params.device} --step {params.step} --threads {threads} "
         "--checkpoint-every {params.checkpoint_every} --quiet > {log} 2>&1"
+
+
+# extra_seeds (not in the default study): one job per case trains its cells' extra seeds
+if EXTRA_CASES:
+
+    rule train_extra:
+        output:
+            [f"{ROOT}/runs/{{case}}/{v}/seed{s}/{f}" for v in VARIANTS for s in EXTRA_SEEDS
+             for f in RUN_FILES],
+        log:
+            f"{ROOT}/logs/train/{{case}}-extra.log",
+        wildcard_constraints:
+            case="|".join(EXTRA_CASES),
+        threads: config["threads"]
+        resources:
+            cpus=config["threads"],
+            mem_mb=lambda wc: 1000 + 40 * len(extra_runs(wc)),
+            runtime=lambda wc, attempt: train_minutes(wc, attempt, extra_runs(wc)),
+            gpu=1 if config["device"] == "cuda" else 0,
+        conda:
+            "../envs/raddqn.yaml"
+        params:
+            runs=lambda wc: " ".join(extra_runs(wc)),
+            sets=lambda wc: set_flags(wc.case),
+            root=lambda wc, output: str(Path(output[0]).parents[3]),
+            cases=config["cases_file"],
+            episodes=config["episodes"],
+            device=config["device"],
+            step=config["step"],
+            checkpoint_every=config["checkpoint_every"],
+        shell:
+            "raddqn train-batch --run {params.runs} --out {params.root} "
+            "--episodes {params.episodes} {params.sets} --cases {params.cases} "
+            "--device {params.device} --step {params.step} --threads {threads} "
+            "--checkpoint-every {params.checkpoint_every} --quiet > {log} 2>&1"

@@ -54,7 +54,8 @@ def test_package_defaults_are_documented_as_the_workflow_fills_them():
 def test_every_documented_rule_exists():
     rules = set()
     for f in (REPO / "rules").glob("*.smk"):
-        rules |= set(re.findall(r"^rule (\w+):", f.read_text(), flags=re.M))
+        # a rule defined only under a condition (train_extra) is indented
+        rules |= set(re.findall(r"^\s*rule (\w+):", f.read_text(), flags=re.M))
     rules |= set(re.findall(r"^rule (\w+):", (REPO / "Snakefile").read_text(), flags=re.M))
     for key, row in _table().items():
         if row["rules"] == "every rule":

@@ -7,6 +7,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import textwrap
 import time
 from pathlib import Path
 
@@ -55,14 +56,39 @@ def test_one_target_needs_only_its_case(wf):
     assert re.search(r"^train\s+6$", p.stdout, flags=re.M)
 
 
+def test_extra_seeds_train_as_one_more_job_per_case_and_only_when_asked(wf):
+    """config/decide.yaml (profiles/decide) adds seeds 10001.. to Case II's cells: one more
+    training job, and the case's summary reads its 60 runs; the default study has none."""
+    p = smk(wf, "-n", "-p", "results/summary/case2/runs.csv", check=True)
+    assert "train_extra" not in p.stdout and "seed10001" not in p.stdout
+    p = smk(wf, "-n", "-p", "results/summary/case2/runs.csv", "--profile", "profiles/decide",
+            check=True)
+    jobs = sorted(re.findall(r"^rule (\w+):", p.stdout, flags=re.M))
+    assert jobs == ["ground_truth", "summarize_case", "train", "train_extra"], jobs
+    extra = next(ln for ln in p.stdout.splitlines() if "train-batch" in ln and "seed10001" in ln)
+    assert extra.count("seed1000") == 30 and "seed3007" not in extra  # 6 variants x 5 seeds
+    summ = next(ln for ln in p.stdout.splitlines() if "raddqn summarize" in ln)
+    assert summ.count("/seed") == 60
+    for args, field in ((["--config", "extra_seeds={cases: [case9], count: 2}"],
+                         "extra_seeds/cases"),
+                        (["--configfile", "config/decide.yaml", "--config",
+                          "published=paper_figures/data"], "extra_seeds")):
+        p = smk(wf, "-n", "all", *args)
+        line = next(ln for ln in (p.stdout + p.stderr).splitlines() if "config error" in ln)
+        assert p.returncode != 0 and f": {field}: " in line, line
+
+
 def test_every_rule_declares_threads_resources_log_and_conda():
     """What a cluster profile and --use-conda need of each rule (a `run:` rule cannot use a
     conda environment, so it is exempt from `conda:`)."""
     rules = {}
     for f in sorted((REPO / "rules").glob("*.smk")):
-        for block in re.split(r"^(?=rule \w+:)", f.read_text(), flags=re.M)[1:]:
+        # a rule defined only under a condition (train_extra) is indented: dedented here
+        for block in re.split(r"^(?=[ ]*rule \w+:)", f.read_text(), flags=re.M)[1:]:
+            block = textwrap.dedent(block)
             rules[re.match(r"rule (\w+):", block).group(1)] = block
-    assert {"train", "ground_truth", "summarize_case", "table2", "figure", "check"} <= set(rules)
+    assert {"train", "train_extra", "ground_truth", "summarize_case", "table2", "figure",
+            "check"} <= set(rules)
     for name, block in rules.items():
         for key in ("threads:", "resources:", "log:", "cpus=", "mem_mb=", "runtime="):
             assert f"    {key}" in block or f"        {key}" in block, (name, key)
