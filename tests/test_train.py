@@ -99,8 +99,16 @@ CHECKPOINTED = [RunSpec("case2", e, s, 11) for e, s in VARIANTS] + [
 
 @pytest.fixture(scope="module")
 def uninterrupted():
-    """Each step's in-memory runs of CHECKPOINTED (no files, no checkpoints), trained once."""
-    return {step: train_runs(CHECKPOINTED, SMALL, step=step) for step in ("fused", "reference")}
+    """A step's in-memory runs of CHECKPOINTED (no files, no checkpoints), trained once per
+    step and only when a test of that step asks (a machine without a compiler, where .ci/run
+    runs the reference step's tests alone, never trains the fused step)."""
+    trained = {}
+
+    def runs(step):
+        if step not in trained:
+            trained[step] = train_runs(CHECKPOINTED, SMALL, step=step)
+        return trained[step]
+    return runs
 
 
 class Kill(Exception):
@@ -118,7 +126,7 @@ def test_a_run_does_not_depend_on_its_checkpoints(tmp_path, monkeypatch, uninter
     dirs = [tmp_path / s.name for s in CHECKPOINTED]
     got = train_runs(CHECKPOINTED, SMALL, out_dirs=dirs, checkpoint_every=every, step=step)
     assert len(saved) >= 2 * len(CHECKPOINTED)  # checkpoints were written, round after round
-    for a, b in zip(uninterrupted[step], got, strict=True):
+    for a, b in zip(uninterrupted(step), got, strict=True):
         _same(a, b)
 
 
@@ -131,7 +139,7 @@ def test_kill_and_resume_gives_identical_results(tmp_path, monkeypatch, uninterr
     episode 20, just after, between two runs' checkpoints of one round, late), resumed: logs,
     codes and parameters are those of the uninterrupted run."""
     specs = [CHECKPOINTED[i] for i in (3, 1, 6)]  # partial/improvised, vanilla/improvised, 7
-    ref = [uninterrupted[step][i] for i in (3, 1, 6)]
+    ref = [uninterrupted(step)[i] for i in (3, 1, 6)]
     dirs = [tmp_path / s.name for s in specs]
     real, round_ = rio.save_checkpoint, []
 
