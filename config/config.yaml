@@ -60,4 +60,5 @@ published: null
 # where the runs' machine fingerprint has an exact reference, statistical elsewhere.
 reference: config/reference/quick.csv              # statistical (raddqn check-power)
 reference_exact: config/reference/quick-exact.json  # exact, per machine fingerprint
+reference_paired: config/reference/quick-paired.json  # the statistical mode's paired test
 check_mode: auto      # auto, exact or statistical

@@ -5,7 +5,8 @@ additionalProperties: false
 required: [cases_file, results, cases, explorations, syncs, seeds, episodes, grouping, device, step,
            threads, checkpoint_every, window, table2_cases, dnc, intervals, stability,
            extra_seeds, reference,
-           paper_tolerance, figures_dir, figure_variant, published, reference_exact, check_mode]
+           paper_tolerance, figures_dir, figure_variant, published, reference_exact,
+           reference_paired, check_mode]
 properties:
   cases_file: {type: string, minLength: 1, description: the scenario catalogue}
   results: {type: string, minLength: 1, description: root of the workflow's outputs}
@@ -84,6 +85,7 @@ properties:
       count: {type: integer, minimum: 0}
   reference: {type: string}
   reference_exact: {type: string}
+  reference_paired: {type: string}
   check_mode: {enum: [auto, exact, statistical]}
   figures_dir: {type: string, minLength: 1}
   published:

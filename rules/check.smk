@@ -7,8 +7,10 @@
 rule check:
     input:
         runs=f"{ROOT}/summary/runs.csv",
+        episodes=f"{ROOT}/summary/episodes.csv.gz",
         reference=config["reference"],
         exact=config["reference_exact"],
+        paired=config["reference_paired"],
     log:
         f"{ROOT}/logs/check/check.log",
     threads: 1
@@ -22,7 +24,8 @@ rule check:
         mode=config["check_mode"],
     shell:
         "raddqn check --summary {input.runs} --reference {input.reference} "
-        "--exact {input.exact} --mode {params.mode} 2>&1 | tee {log}"
+        "--exact {input.exact} --episodes {input.episodes} --paired {input.paired} "
+        "--mode {params.mode} 2>&1 | tee {log}"
 
 
 rule paper_check:

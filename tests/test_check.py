@@ -25,6 +25,7 @@ from raddqn.study.check import (
     write_exact,
     write_statistical,
 )
+from raddqn.study.paired import binomial_upper, load_limits
 
 FP = {"cpu_vendor": "V", "cpu_model": "M", "isa": "avx2", "torch": "2", "threads": 1,
       "step": "fused", "compiler": "c++ 12"}
@@ -184,8 +185,9 @@ def test_the_command_picks_the_mode_by_fingerprint(tmp_path, capsys):
 
 
 def test_upper_bound_of_a_rate():
-    assert power._upper95(0, 6) == pytest.approx(1 - 0.05 ** (1 / 6), abs=1e-6)
-    assert power._upper95(0, 300) == pytest.approx(0.00994, abs=1e-4)
+    assert binomial_upper(0, 6) == pytest.approx(1 - 0.05 ** (1 / 6), abs=1e-6)
+    assert binomial_upper(0, 300) == pytest.approx(0.00994, abs=1e-4)
+    assert binomial_upper(3, 3) == 1.0 and binomial_upper(0, 0) == 1.0
 
 
 def test_check_power_on_a_tiny_grid(tmp_path, monkeypatch):
@@ -193,6 +195,7 @@ def test_check_power_on_a_tiny_grid(tmp_path, monkeypatch):
     grid.write_text("cases: [case1]\nseeds: [3007, 2111, 2010]\nepisodes: 6\nwindow: 3\n"
                     "dnc: {last_episodes: 3, min_win_rate: 0.5}\n")
     monkeypatch.setattr(power, "PANEL", [("peek_test: paper", {"peek_test": "paper"}, "auto")])
+    monkeypatch.setattr(power, "NULL_POOL_SEEDS", 3)
     s = power.check_power(tmp_path / "work", tmp_path / "out", machine_fingerprint(1, "fused"),
                           pool_size=10, grid_file=grid, say=lambda *a: None)
     table = pd.read_csv(tmp_path / "out/power.csv")
@@ -205,6 +208,12 @@ def test_check_power_on_a_tiny_grid(tmp_path, monkeypatch):
     _, z, q_max = load_statistical(tmp_path / "out/quick.csv")
     assert z == pytest.approx(s["z"]) and q_max == pytest.approx(s["q_max"])
     assert "| peek_test: paper |" in (tmp_path / "out/power.md").read_text()
+    # the paired test: the reference episodes and the limits set on null runs (the reference
+    # step on the check's 3 seeds and 3 of the pool's: 12 runs), the unperturbed grid passing
+    limits = load_limits(tmp_path / "out/quick-paired.json")
+    assert limits["null_runs"] == 12 and limits["episodes_file"] == "quick-episodes.csv.gz"
+    assert len(pd.read_csv(tmp_path / "out/quick-episodes.csv.gz")) == 6 * 6 * 3
+    assert not table.loc[0, "paired: caught"] and s["paired"]["null_seeds"][:3] == [3007, 2111, 2010]
     # the cached grids are reused: a second call trains nothing
     before = sorted(p.stat().st_mtime for p in (tmp_path / "work").rglob("runs.csv"))
     power.check_power(tmp_path / "work", tmp_path / "out", machine_fingerprint(1, "fused"),

@@ -66,6 +66,7 @@ from ..study.defaults import (
 from ..study.fidelity import default_fidelity_path, load_fidelity, to_csv
 from ..study.fidelity import to_markdown as fidelity_markdown
 from ..study.figures import FIGURES, Results, draw
+from ..study.paired import EXACT_COLUMNS, RUN_KEYS, judge, load_limits, paired_runs
 from ..study.power import check_power
 from ..study.stats import INTERVAL_METHODS
 from ..study.summary import summarize_case, write_table
@@ -236,6 +237,7 @@ def cmd_check(args) -> int:
             raise UsageError(str(e)) from None
         print(f"{args.write_exact}: the exact reference of machine {fid}")
         return 0
+    paired = None
     try:
         exact = load_exact(args.exact)["machines"] if args.exact else {}
         entry = exact.get(fid) if fid else None
@@ -255,16 +257,63 @@ def cmd_check(args) -> int:
             why = ("forced" if args.mode == "statistical" else
                    f"machine fingerprint {fid or '(mixed or unknown)'} has no exact reference"
                    + (f" in {args.exact}" if args.exact else ""))
-            line = (f"mode: statistical ({why}; reference {args.reference}: "
+            paired = _paired(args, why)
+            line = (paired[0] if paired else
+                    f"mode: statistical, unpaired ({why}; reference {args.reference}: "
                     f"{int(ref['n_ref'].iloc[0])} seeds, z = {z:.3f}, q_max = {q_max:.3f})")
     except ValueError as e:
         raise UsageError(str(e)) from None
-    text = format_check(t, line, q, q_max)
+    if paired:  # the paired test decides; the unpaired numbers follow for information
+        text = "\n".join([line, "the paired test (it decides):", *paired[1]]) + "\n"
+        text += format_check(t, "the unpaired numbers, for information:", q, q_max)
+        ok = paired[2]
+    else:
+        text = format_check(t, line, q, q_max)
+        ok = bool(t["pass"].all()) and (q is None or q <= q_max)
+    text += ADD_A_MACHINE
     print(text, end="")
-    ok = bool(t["pass"].all()) and (q is None or q <= q_max)
     if args.out and ok:
         atomic_write(Path(args.out), lambda p: Path(p).write_text(text))
     return 0 if ok else 1
+
+
+#: what the check prints about exact references: how to add one's own and what it proves
+ADD_A_MACHINE = (
+    "exact references: a machine whose runs carry a fingerprint of config/reference/"
+    "quick-exact.json is checked to the last bit; to add your own, run the quick grid once "
+    "from a version you trust and then `raddqn check --summary results/quick/summary/runs.csv "
+    "--write-exact config/reference/quick-exact.json`: later checks on that machine then catch "
+    "any change against that earlier run of yours (a regression check), not whether that "
+    "version reproduces the paper.\n")
+
+
+def _paired(args, why: str):
+    """The paired test (raddqn.study.paired) where its inputs are given and the random streams
+    agree: (mode line, rule lines, pass); None to fall back on the unpaired numbers."""
+    if not (args.episodes and args.paired):
+        return None
+    limits = load_limits(args.paired)
+    ref_path = Path(args.paired).parent / limits.get("episodes_file", "quick-episodes.csv.gz")
+    now, ref = _csv(args.episodes), _csv(ref_path)
+    for path, df in ((args.episodes, now), (ref_path, ref)):
+        _need(df, path, [*RUN_KEYS, "episode", *EXACT_COLUMNS, "epsilon", "mean_loss"])
+    per_run = paired_runs(now, ref)
+    if per_run.empty or not bool(per_run["streams"].all()):
+        print(f"raddqn check: {int((~per_run['streams']).sum()) if len(per_run) else 'all'} "
+              f"runs' first episode differs from the reference's ({ref_path}): the random "
+              "streams differ (another torch?), so the runs cannot be paired; the unpaired "
+              "numbers decide", file=sys.stderr)
+        return None
+    ok, lines = judge(per_run, limits)
+    head = (f"mode: statistical, paired ({why}; each run against the reference's of the same "
+            f"seed, episode by episode: {ref_path}, limits {args.paired}, set on "
+            f"{limits.get('null_runs', '?')} runs that change the rounding only; false alarms "
+            f"at most {limits.get('false_alarm_upper', float('nan')):.2%})")
+    first = per_run.sort_values("diverge").head(5)
+    lines.append("earliest divergences: " + ", ".join(
+        f"{r.case}/{r.exploration}-{r.sync}/seed{r.seed} episode {r.diverge}"
+        for r in first.itertuples()))
+    return head, lines, ok
 
 
 def cmd_check_power(args) -> int:
@@ -542,6 +591,12 @@ def add_study_commands(sub) -> None:
                    "else statistical; exact or statistical to force one")
     p.add_argument("--write-exact", metavar="JSON",
                    help="add this machine's exact reference from the summary instead of checking")
+    p.add_argument("--episodes", metavar="CSV",
+                   help="the summary's episodes table (episodes.csv.gz): with --paired, the "
+                   "statistical mode pairs each run with the reference's of the same seed")
+    p.add_argument("--paired", metavar="JSON",
+                   help="the paired test's limits (config/reference/quick-paired.json; the "
+                   "reference episodes are the file its episodes_file names beside it)")
     p.add_argument("--out", metavar="FILE", help="also write the table here when all pass")
     p.set_defaults(func=cmd_check)
 

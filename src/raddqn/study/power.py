@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import itertools
 import json
-import math
 import os
 import subprocess
 import sys
@@ -49,6 +48,16 @@ from .check import (
     write_exact,
     write_statistical,
 )
+from .paired import (
+    EXACT_COLUMNS,
+    LOSS,
+    RUN_KEYS,
+    binomial_upper,
+    calibrate,
+    judge,
+    paired_runs,
+    write_limits,
+)
 from .summary import summarize_case, write_table
 
 __all__ = ["PANEL", "run_grid", "check_power"]
@@ -71,7 +80,16 @@ PANEL = [
     ("pr_threshold -20 % (0.24)", {"pr_threshold": 0.24}, "auto"),
     ("replay_size -20 % (1600)", {"replay_size": 1600}, "auto"),
     ("batch_size -20 % (24)", {"batch_size": 24}, "auto"),
+    ("eps_min doubled (0.2)", {"eps_min": 0.2}, "auto"),
+    ("pr_threshold 0.5", {"pr_threshold": 0.5}, "auto"),
 ]
+#: the perturbation that changes the rounding only: the paired test's null model, which it
+#: passes by design (as it must another machine's runs)
+ROUNDING_ONLY = "step: reference"
+#: seeds of the paired test's null runs: the check's and this many of the pool's
+NULL_POOL_SEEDS = 27
+#: the columns of the reference episodes the paired test reads (quick-episodes.csv.gz)
+EPISODE_KEEP = [*RUN_KEYS, "episode", *EXACT_COLUMNS, "epsilon", LOSS]
 _MAIN = "import sys; from raddqn.cli import main; sys.exit(main(sys.argv[1:]))"
 #: the metric sets whose statistical power is compared (the check's: raddqn.study.check.METRICS)
 METRIC_SETS = {
@@ -100,13 +118,19 @@ def _name(s: str) -> str:
     return "".join(c if c.isalnum() else "_" for c in s).strip("_")
 
 
+def grid_episodes(work: Path, name: str) -> pd.DataFrame:
+    """The episodes table of a grid that :func:`run_grid` trained."""
+    return pd.read_csv(Path(work) / _name(name) / "episodes.csv.gz")
+
+
 def run_grid(work: Path, name: str, grid: dict, seeds, sets: dict, step: str,
              say=print) -> pd.DataFrame:
     """Train (or read from ``work``) the grid ``name``: every case x variant x seed with the
-    hyperparameters ``sets``, then summarize it; returns the runs table."""
+    hyperparameters ``sets``, then summarize it; returns the runs table (the episodes table:
+    :func:`grid_episodes`)."""
     d = Path(work) / _name(name)
     out = d / "runs.csv"
-    if out.exists():
+    if out.exists() and (d / "episodes.csv.gz").exists():
         return pd.read_csv(out)
     t0 = time.perf_counter()
     hyper = Hyper.from_dict({**sets, "episodes": grid["episodes"]})
@@ -126,14 +150,17 @@ def run_grid(work: Path, name: str, grid: dict, seeds, sets: dict, step: str,
     for p, cmd in zip(procs, jobs, strict=True):
         if p.wait() != 0:
             raise RuntimeError(f"check-power: training grid {name!r} failed: {' '.join(cmd)}")
-    tables = []
+    tables, episodes = [], []
     for c in grid["cases"]:
         gt = ground_truth(get_case(c), hyper)
         dirs = [d / "runs" / c / f"{e}-{s}" / f"seed{seed}" for e, s in VARIANTS for seed in seeds]
-        runs, _ = summarize_case(dirs, gt, grid["window"], *grid["dnc"])
+        runs, eps = summarize_case(dirs, gt, grid["window"], *grid["dnc"])
         tables.append(runs)
+        episodes.append(eps[EPISODE_KEEP])
     t = pd.concat(tables, ignore_index=True)
-    write_table(t, out)  # as the workflow writes its summary (10 significant digits)
+    # as the workflow writes its summary (10 significant digits)
+    write_table(pd.concat(episodes, ignore_index=True), d / "episodes.csv.gz")
+    write_table(t, out)
     t = pd.read_csv(out)
     say(f"  {name}: {len(t)} runs in {time.perf_counter() - t0:.0f} s")
     return t
@@ -212,6 +239,28 @@ def check_power(work, out_dir, fingerprint: dict, pool_size: int = 60, grid_file
               f"{len(B)} calibration seeds; false alarms on the {len(nullC)} triples of "
               f"{len(C)} further seeds: {int(alarms.sum())} ({alarms.mean():.2%}).")
     write_statistical(out_dir / "quick.csv", ref, z, q_max, header)
+    # the paired test: the reference episodes, and its limits from null runs that change the
+    # rounding only (the reference step) on the check's seeds and NULL_POOL_SEEDS of the pool
+    base_eps = grid_episodes(work, "none")
+    write_table(base_eps[EPISODE_KEEP], out_dir / "quick-episodes.csv.gz")
+    null_seeds = [*check_seeds, *pool[:NULL_POOL_SEEDS]]
+    run_grid(work, ROUNDING_ONLY, grid, check_seeds, {}, "reference", say)
+    run_grid(work, "null: reference step, pool", grid, pool[:NULL_POOL_SEEDS], {}, "reference",
+             say)
+    null_eps = pd.concat([grid_episodes(work, ROUNDING_ONLY),
+                          grid_episodes(work, "null: reference step, pool")])
+    fused_eps = pd.concat([base_eps, grid_episodes(work, "pool")])
+    null = paired_runs(null_eps, fused_eps)
+    n_runs = len(grid["cases"]) * len(VARIANTS) * len(check_seeds)
+    limits = {**calibrate(null, n_runs, grid["episodes"]), "runs": n_runs}
+    triples = [null_seeds[i:i + 3] for i in range(0, len(null_seeds) - 2, 3)]
+    null_flagged = sum(not judge(null[null["seed"].isin(t)], limits)[0] for t in triples)
+    write_limits(out_dir / "quick-paired.json", {
+        **limits, "what": "the CI check's paired test (raddqn.study.paired), set by raddqn "
+        f"check-power from {len(null)} runs of the reference step (the same rules, other "
+        f"rounding) on seeds {', '.join(map(str, null_seeds))}, paired with the fused step's "
+        "runs of the same seeds", "null_grids": len(triples), "null_grids_flagged": null_flagged,
+        "episodes_file": "quick-episodes.csv.gz"})
     rows, grids = [], {}
     for name, sets, step in [("none (the default configuration)", {}, "auto"), *PANEL]:
         runs = base if not sets and step == "auto" else run_grid(work, name, grid,
@@ -219,13 +268,20 @@ def check_power(work, out_dir, fingerprint: dict, pool_size: int = 60, grid_file
         grids[name] = runs
         ex = check_exact(runs, entry)
         caught, n_st, q = _caught(runs, ref, z, q_max)
+        pr = paired_runs(grid_episodes(work, "none" if runs is base else name), base_eps)
+        p_ok, _ = judge(pr, limits)
         rows.append({"perturbation": name,
                      "exact: numbers differing": int((~ex["pass"]).sum()),
                      "exact: caught": bool((~ex["pass"]).any()),
                      "statistical: numbers outside": n_st,
                      "statistical: omnibus": round(q, 3),
                      "statistical: caught": caught,
-                     "of": len(ex)})
+                     "of": len(ex),
+                     "paired: runs diverging early": int(
+                         (pr["diverge"] <= limits["early_episode"]).sum()),
+                     "paired: largest loss difference": float(pr["loss_rel"].max()),
+                     "paired: epsilon differs": int((~pr["epsilon"]).sum()),
+                     "paired: caught": not p_ok})
     power = pd.DataFrame(rows)
     sets_rows = []
     for label, metrics in METRIC_SETS.items():  # which numbers give the statistical mode power
@@ -245,60 +301,85 @@ def check_power(work, out_dir, fingerprint: dict, pool_size: int = 60, grid_file
                "false_alarm_triples": len(nullC), "false_alarms": int(alarms.sum()),
                "false_alarm_rate": float(alarms.mean()),
                "disjoint_triples": len(disjoint), "false_alarms_disjoint": alarms_disjoint,
-               "fingerprint": fingerprint, "fingerprint_id": fid,
-               "metric_sets": pd.DataFrame(sets_rows)}
+               "fingerprint": fingerprint, "fingerprint_id": fid, "episodes": grid["episodes"],
+               "metric_sets": pd.DataFrame(sets_rows), "paired": {
+                   **limits, "null_seeds": null_seeds, "null_grids": len(triples),
+                   "null_grids_flagged": null_flagged}}
     (out_dir / "power.md").write_text(power_markdown(power, summary), encoding="utf-8")
     return summary
 
 
-def _upper95(k: int, n: int) -> float:
-    """One-sided 95 % upper bound of a rate with k events in n independent trials (exact)."""
-    if n == 0:
-        return 1.0
-    lo, hi = k / n, 1.0
-    for _ in range(60):
-        mid = (lo + hi) / 2
-        cdf = sum(math.comb(n, i) * mid ** i * (1 - mid) ** (n - i) for i in range(k + 1))
-        lo, hi = (mid, hi) if cdf > 0.05 else (lo, mid)
-    return hi
-
-
 def power_markdown(power: pd.DataFrame, s: dict) -> str:
-    n_ex = int(power["exact: caught"][1:].sum())
-    n_st = int(power["statistical: caught"][1:].sum())
+    """``power.md``: both modes of the check on every perturbation, and what they rest on."""
+    panel = power.iloc[1:]
+    rules = panel[panel["perturbation"] != ROUNDING_ONLY]
+    n_ex = int(panel["exact: caught"].sum())
+    n_pa = int(rules["paired: caught"].sum())
+    n_un = int(panel["statistical: caught"].sum())
+    pa = s["paired"]
     lines = [
         "# The CI check's power",
         "",
         "Written by `raddqn check-power` (`raddqn.study.power`). The quick grid (`config/quick.yaml`)"
         " trained once per row on the check's seeds "
         f"({', '.join(map(str, s['seeds']['check']))}); each row is judged by both modes of "
-        f"`raddqn check` over its {int(power['of'].iloc[0])} numbers (`raddqn.study.check.numbers`).",
+        f"`raddqn check`: exact over its {int(power['of'].iloc[0])} numbers "
+        "(`raddqn.study.check.numbers`), statistical by the paired test "
+        "(`raddqn.study.paired`, its runs against the reference's of the same seeds, episode by "
+        "episode), and the unpaired numbers that the statistical mode falls back on where the "
+        "random streams differ from the reference's.",
         "",
         f"- **Exact mode** (machine `{s['fingerprint_id']}`: {describe(s['fingerprint'])}): "
-        f"caught **{n_ex} of {len(power) - 1}** "
-        "perturbations.",
-        f"- **Statistical mode** (forced): caught **{n_st} of {len(power) - 1}**, with a number "
+        f"caught **{n_ex} of {len(panel)}** perturbations.",
+        f"- **Statistical mode** (the paired test, forced): caught **{n_pa} of {len(rules)}** "
+        f"changes of rule or hyperparameter; `{ROUNDING_ONLY}`, which changes the rounding only, "
+        "is its null model and passes by design, as another machine's runs must. A grid fails "
+        "when an episode's epsilon differs from the reference's, when the loss of an episode "
+        f"before the moves part differs by more than {pa['loss_rel_max']:.1e} relative, or when "
+        f"more than {pa['early_runs_max']} of its runs leave the reference's moves by episode "
+        f"{pa['early_episode']}.",
+        f"- **False alarms of the statistical mode**: the limits were set on {pa['null_runs']} "
+        f"null runs (the reference step on seeds {', '.join(map(str, pa['null_seeds']))}, paired "
+        f"with the fused step's runs of the same seeds): {pa['null_early']} of them left the "
+        f"reference's moves by episode {pa['early_episode']} (median first divergence: episode "
+        f"{pa['null_diverge_median']:g}; {pa['null_never_diverge']} never did in "
+        f"{s['episodes']} episodes), their largest loss difference was "
+        f"{pa['null_loss_rel_max']:.1e}. With each run diverging early at the one-sided 95 % "
+        f"upper bound of that rate ({pa['null_rate_upper']:.2%}), a grid of "
+        f"{pa['runs']} runs has more than "
+        f"{pa['early_runs_max']} such runs with probability at most "
+        f"**{pa['false_alarm_upper']:.3%}** (target 1 %). Of the {pa['null_grids']} null grids "
+        f"of three seeds, {pa['null_grids_flagged']} failed (in sample: they set the limits).",
+        f"- **Unpaired numbers** (the fallback): caught {n_un} of {len(panel)}, with a number "
         f"outside `z` = {s['z']:.3f} standard errors or the omnibus above `q_max` = "
-        f"{s['q_max']:.3f}.",
-        f"- **False alarms of the statistical mode: {s['false_alarms']} of "
-        f"{s['false_alarm_triples']}** seed triples ({s['false_alarm_rate']:.2%}) of "
-        f"{len(s['seeds']['false_alarm'])} seeds that set nothing (reference: "
-        f"{len(s['seeds']['reference'])} other seeds; thresholds: {len(s['seeds']['calibration'])}"
-        f" more). The triples share seeds; its {s['disjoint_triples']} disjoint triples alone: "
-        f"{s['false_alarms_disjoint']} alarms (exact one-sided 95 % upper bound "
-        f"{_upper95(s['false_alarms_disjoint'], s['disjoint_triples']):.0%}).",
+        f"{s['q_max']:.3f}; false alarms {s['false_alarms']} of {s['false_alarm_triples']} seed "
+        f"triples ({s['false_alarm_rate']:.2%}) of {len(s['seeds']['false_alarm'])} seeds that "
+        f"set nothing (reference: {len(s['seeds']['reference'])} other seeds; thresholds: "
+        f"{len(s['seeds']['calibration'])} more); its {s['disjoint_triples']} disjoint triples "
+        f"alone: {s['false_alarms_disjoint']} alarms (exact one-sided 95 % upper bound "
+        f"{binomial_upper(s['false_alarms_disjoint'], s['disjoint_triples']):.0%}).",
         "",
-        "| perturbation | exact: numbers differing | exact | statistical: numbers outside "
-        "| omnibus | statistical |",
-        "|---|---|---|---|---|---|",
+        "| perturbation | exact: numbers differing | exact | paired: runs diverging early "
+        "| paired: largest loss difference | paired: epsilon differs | statistical (paired) "
+        "| unpaired: numbers outside | unpaired: omnibus | unpaired |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for r in power.itertuples(index=False):
-        lines.append(f"| {r[0]} | {r[1]} of {r[6]} | {'caught' if r[2] else 'missed'} | "
-                     f"{r[3]} | {r[4]:.3f} | {'caught' if r[5] else 'missed'} |")
-    lines[-len(power)] = lines[-len(power)].replace("| caught |", "| FAIL |").replace(
-        "| missed |", "| pass |")
+    def word(caught: bool, unperturbed: bool) -> str:
+        return ("FAIL" if caught else "pass") if unperturbed else ("caught" if caught else "missed")
+
+    for i, r in enumerate(power.to_dict("records")):
+        none = i == 0
+        paired_word = word(r["paired: caught"], none)
+        if r["perturbation"] == ROUNDING_ONLY:
+            paired_word += " (null model)"
+        lines.append(
+            f"| {r['perturbation']} | {r['exact: numbers differing']} of {r['of']} | "
+            f"{word(r['exact: caught'], none)} | {r['paired: runs diverging early']} | "
+            f"{r['paired: largest loss difference']:.1e} | {r['paired: epsilon differs']} | "
+            f"{paired_word} | {r['statistical: numbers outside']} | "
+            f"{r['statistical: omnibus']:.3f} | {word(r['statistical: caught'], none)} |")
     m = s["metric_sets"]
-    lines += ["", "## Which numbers give the statistical mode its power", "",
+    lines += ["", "## Which numbers give the unpaired fallback its power", "",
               "Each metric set calibrated the same way (reference, thresholds and false alarms "
               "on the same three sets of seeds) and judged on the same panel grids; the check "
               "uses the set that caught the most and, among ties, the larger, whose exact mode "
