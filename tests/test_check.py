@@ -172,7 +172,8 @@ def test_the_command_picks_the_mode_by_fingerprint(tmp_path, capsys):
     assert main(["check", "--summary", str(other), "--reference", str(stat), "--exact",
                  str(exact)]) == 0
     out = capsys.readouterr().out
-    assert out.startswith("mode: statistical (machine fingerprint zzz has no exact reference")
+    assert out.startswith("mode: statistical, unpaired (machine fingerprint zzz has no exact "
+                          "reference")
     assert main(["check", "--summary", str(other), "--exact", str(exact), "--mode",
                  "exact"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
@@ -209,9 +210,10 @@ def test_check_power_on_a_tiny_grid(tmp_path, monkeypatch):
     assert z == pytest.approx(s["z"]) and q_max == pytest.approx(s["q_max"])
     assert "| peek_test: paper |" in (tmp_path / "out/power.md").read_text()
     # the paired test: the reference episodes and the limits set on null runs (the reference
-    # step on the check's 3 seeds and 3 of the pool's: 12 runs), the unperturbed grid passing
+    # step on the check's 3 seeds and 3 of the pool's, 6 variants each: 36 runs), the
+    # unperturbed grid passing
     limits = load_limits(tmp_path / "out/quick-paired.json")
-    assert limits["null_runs"] == 12 and limits["episodes_file"] == "quick-episodes.csv.gz"
+    assert limits["null_runs"] == 36 and limits["episodes_file"] == "quick-episodes.csv.gz"
     assert len(pd.read_csv(tmp_path / "out/quick-episodes.csv.gz")) == 6 * 6 * 3
     assert not table.loc[0, "paired: caught"] and s["paired"]["null_seeds"][:3] == [3007, 2111, 2010]
     # the cached grids are reused: a second call trains nothing

@@ -578,9 +578,15 @@ def add_study_commands(sub) -> None:
                        description="Compare the seed means of the summary's numbers per case x "
                        "variant (raddqn.study.check.METRICS) with the references. Exact mode, where "
                        "the runs' machine fingerprint has an exact reference: every number equal "
-                       "to the last bit. Statistical mode elsewhere: each number within z "
-                       "standard errors and the omnibus at most q_max. Prints the mode and, per "
-                       "number, reference, now, tolerance (or exact) and pass.")
+                       "to the last bit. Statistical mode elsewhere: with --episodes and "
+                       "--paired, the paired test decides (each run against the reference "
+                       "machine's run of the same seed, episode by episode: epsilon equal, the "
+                       "loss within its limit while the moves agree, few runs leaving the "
+                       "reference's moves early; raddqn.study.paired); where the random streams "
+                       "differ from the reference's, or without those files, each number within "
+                       "z standard errors and the omnibus at most q_max. Prints the mode and, "
+                       "per rule or number, reference, now, tolerance (or exact) and pass, and "
+                       "how to add this machine's exact reference.")
     p.add_argument("--summary", required=True, metavar="CSV", help="the summary's runs.csv")
     p.add_argument("--reference", metavar="CSV",
                    help="the statistical reference (config/reference/quick.csv)")
@@ -607,8 +613,11 @@ def add_study_commands(sub) -> None:
                        "statistical reference, its thresholds and its false-alarm rate, each "
                        "from a disjoint set) and once per perturbation of the panel "
                        "(raddqn.study.power.PANEL: the fidelity table's options flipped, "
-                       "hyperparameter slips); write quick-exact.json, quick.csv, power.csv and "
-                       "power.md into --out-dir. About 31 min on 2 cores (under 2 min once cached).")
+                       "hyperparameter slips), and the null runs of the paired test (the "
+                       "reference step, which changes the rounding only, on 30 seeds); write "
+                       "quick-exact.json, quick.csv, quick-episodes.csv.gz, quick-paired.json, "
+                       "power.csv and power.md into --out-dir. About 90 min on 2 cores (a few "
+                       "minutes once cached).")
     p.add_argument("--work", default="results/check-power", metavar="DIR",
                    help="where the grids are trained and cached (a rerun reuses them)")
     p.add_argument("--out-dir", default="config/reference", metavar="DIR")

@@ -140,13 +140,14 @@ def calibrate(null: pd.DataFrame, runs: int, episodes: int, runs_max: int = 2,
         best = e
     k = int((null["diverge"] <= best).sum())
     p = binomial_upper(k, n)
+    did = null.loc[null["diverge"] <= null["episodes"], "diverge"]
     return {"loss_rel_max": max(loss_floor, loss_factor * float(null["loss_rel"].max())),
             "early_episode": best, "early_runs_max": runs_max,
             "null_runs": n, "null_early": k, "null_rate_upper": p,
             "false_alarm_upper": false_alarm_bound(p, runs, runs_max),
             "null_loss_rel_max": float(null["loss_rel"].max()),
             "null_never_diverge": int((null["diverge"] > null["episodes"]).sum()),
-            "null_diverge_median": float(null["diverge"].median())}
+            "null_diverge_median": (float(did.median()) if len(did) else None)}
 
 
 def load_limits(path) -> dict:

@@ -52,8 +52,10 @@ from .paired import (
     EXACT_COLUMNS,
     LOSS,
     RUN_KEYS,
+    TARGET_FALSE_ALARMS,
     binomial_upper,
     calibrate,
+    false_alarm_bound,
     judge,
     paired_runs,
     write_limits,
@@ -207,6 +209,46 @@ def _caught(runs, ref, z, q_max) -> tuple[bool, int, float]:
     return bool(n or q > q_max), n, q
 
 
+#: how many of a grid's runs may leave the reference's moves early: the options compared
+RUNS_MAX_OPTIONS = tuple(range(0, 7))
+
+
+def paired_options(null: pd.DataFrame, null_seeds, tables: dict, runs: int,
+                   episodes: int) -> pd.DataFrame:
+    """Per allowance of early-diverging runs (``RUNS_MAX_OPTIONS``): the limit episode set on
+    all ``null`` runs and its false-alarm bound; the same limit set on the first half of the
+    null seeds and the false-alarm bound measured on the other half (held out: runs that set
+    nothing); and how many of the panel's changes of rule (``tables`` but the unperturbed grid
+    and ``ROUNDING_ONLY``) it catches. ``chosen``: among the allowances whose held-out bound
+    is within the target (1 %), the one that catches the most, the smallest among ties (where
+    none is, the one of the smallest held-out bound)."""
+    half = set(null_seeds[:len(null_seeds) // 2])
+    fit, held = null[null["seed"].isin(half)], null[~null["seed"].isin(half)]
+    rows = []
+    rules = [n for n in list(tables)[1:] if n != ROUNDING_ONLY]
+    for m in RUNS_MAX_OPTIONS:
+        lim = calibrate(null, runs, episodes, m)
+        part = calibrate(fit, runs, episodes, m)
+        k = int((held["diverge"] <= part["early_episode"]).sum())
+        caught = [n for n in rules if not judge(tables[n], lim)[0]]
+        rows.append({"runs_max": m, "early episode": lim["early_episode"],
+                     "false alarms at most": lim["false_alarm_upper"],
+                     "held-out: early episode": part["early_episode"],
+                     "held-out: runs": len(held), "held-out: early": k,
+                     "held-out: false alarms at most": false_alarm_bound(
+                         binomial_upper(k, len(held)), runs, m),
+                     "caught": len(caught), "of": len(rules),
+                     "unperturbed passes": judge(next(iter(tables.values())), lim)[0],
+                     "caught perturbations": "; ".join(caught)})
+    t = pd.DataFrame(rows)
+    t["chosen"] = False
+    ok = t[t["held-out: false alarms at most"] <= TARGET_FALSE_ALARMS]
+    pick = (ok["caught"].idxmax() if len(ok)  # idxmax: the first, i.e. the smallest allowance
+            else t["held-out: false alarms at most"].idxmin())
+    t.loc[pick, "chosen"] = True
+    return t
+
+
 def check_power(work, out_dir, fingerprint: dict, pool_size: int = 60, grid_file=None,
                 say=print) -> dict:
     """Train what is missing under ``work``, write the references and the power table into
@@ -252,7 +294,29 @@ def check_power(work, out_dir, fingerprint: dict, pool_size: int = 60, grid_file
     fused_eps = pd.concat([base_eps, grid_episodes(work, "pool")])
     null = paired_runs(null_eps, fused_eps)
     n_runs = len(grid["cases"]) * len(VARIANTS) * len(check_seeds)
-    limits = {**calibrate(null, n_runs, grid["episodes"]), "runs": n_runs}
+    rows, grids, paired_tables = [], {}, {}
+    for name, sets, step in [("none (the default configuration)", {}, "auto"), *PANEL]:
+        runs = base if not sets and step == "auto" else run_grid(work, name, grid,
+                                                                 check_seeds, sets, step, say)
+        grids[name] = runs
+        ex = check_exact(runs, entry)
+        caught, n_st, q = _caught(runs, ref, z, q_max)
+        paired_tables[name] = paired_runs(grid_episodes(work, "none" if runs is base else name),
+                                          base_eps)
+        rows.append({"perturbation": name,
+                     "exact: numbers differing": int((~ex["pass"]).sum()),
+                     "exact: caught": bool((~ex["pass"]).any()),
+                     "statistical: numbers outside": n_st,
+                     "statistical: omnibus": round(q, 3),
+                     "statistical: caught": caught,
+                     "of": len(ex)})
+    options = paired_options(null, null_seeds, paired_tables, n_runs, grid["episodes"])
+    best = options.loc[options["chosen"]].iloc[0]
+    limits = {**calibrate(null, n_runs, grid["episodes"], int(best["runs_max"])), "runs": n_runs,
+              "held_out_early_episode": int(best["held-out: early episode"]),
+              "held_out_runs": int(best["held-out: runs"]),
+              "held_out_early": int(best["held-out: early"]),
+              "held_out_false_alarm_upper": float(best["held-out: false alarms at most"])}
     triples = [null_seeds[i:i + 3] for i in range(0, len(null_seeds) - 2, 3)]
     null_flagged = sum(not judge(null[null["seed"].isin(t)], limits)[0] for t in triples)
     write_limits(out_dir / "quick-paired.json", {
@@ -261,27 +325,13 @@ def check_power(work, out_dir, fingerprint: dict, pool_size: int = 60, grid_file
         f"rounding) on seeds {', '.join(map(str, null_seeds))}, paired with the fused step's "
         "runs of the same seeds", "null_grids": len(triples), "null_grids_flagged": null_flagged,
         "episodes_file": "quick-episodes.csv.gz"})
-    rows, grids = [], {}
-    for name, sets, step in [("none (the default configuration)", {}, "auto"), *PANEL]:
-        runs = base if not sets and step == "auto" else run_grid(work, name, grid,
-                                                                 check_seeds, sets, step, say)
-        grids[name] = runs
-        ex = check_exact(runs, entry)
-        caught, n_st, q = _caught(runs, ref, z, q_max)
-        pr = paired_runs(grid_episodes(work, "none" if runs is base else name), base_eps)
-        p_ok, _ = judge(pr, limits)
-        rows.append({"perturbation": name,
-                     "exact: numbers differing": int((~ex["pass"]).sum()),
-                     "exact: caught": bool((~ex["pass"]).any()),
-                     "statistical: numbers outside": n_st,
-                     "statistical: omnibus": round(q, 3),
-                     "statistical: caught": caught,
-                     "of": len(ex),
-                     "paired: runs diverging early": int(
-                         (pr["diverge"] <= limits["early_episode"]).sum()),
-                     "paired: largest loss difference": float(pr["loss_rel"].max()),
-                     "paired: epsilon differs": int((~pr["epsilon"]).sum()),
-                     "paired: caught": not p_ok})
+    for row in rows:
+        pr = paired_tables[row["perturbation"]]
+        row.update({"paired: runs diverging early": int(
+                        (pr["diverge"] <= limits["early_episode"]).sum()),
+                    "paired: largest loss difference": float(pr["loss_rel"].max()),
+                    "paired: epsilon differs": int((~pr["epsilon"]).sum()),
+                    "paired: caught": not judge(pr, limits)[0]})
     power = pd.DataFrame(rows)
     sets_rows = []
     for label, metrics in METRIC_SETS.items():  # which numbers give the statistical mode power
@@ -302,11 +352,15 @@ def check_power(work, out_dir, fingerprint: dict, pool_size: int = 60, grid_file
                "false_alarm_rate": float(alarms.mean()),
                "disjoint_triples": len(disjoint), "false_alarms_disjoint": alarms_disjoint,
                "fingerprint": fingerprint, "fingerprint_id": fid, "episodes": grid["episodes"],
-               "metric_sets": pd.DataFrame(sets_rows), "paired": {
+               "metric_sets": pd.DataFrame(sets_rows), "paired_options": options, "paired": {
                    **limits, "null_seeds": null_seeds, "null_grids": len(triples),
                    "null_grids_flagged": null_flagged}}
     (out_dir / "power.md").write_text(power_markdown(power, summary), encoding="utf-8")
     return summary
+
+
+def _episode(e) -> str:
+    return "none did" if e is None else f"episode {e:g}"
 
 
 def power_markdown(power: pd.DataFrame, s: dict) -> str:
@@ -341,15 +395,19 @@ def power_markdown(power: pd.DataFrame, s: dict) -> str:
         f"- **False alarms of the statistical mode**: the limits were set on {pa['null_runs']} "
         f"null runs (the reference step on seeds {', '.join(map(str, pa['null_seeds']))}, paired "
         f"with the fused step's runs of the same seeds): {pa['null_early']} of them left the "
-        f"reference's moves by episode {pa['early_episode']} (median first divergence: episode "
-        f"{pa['null_diverge_median']:g}; {pa['null_never_diverge']} never did in "
-        f"{s['episodes']} episodes), their largest loss difference was "
+        f"reference's moves by episode {pa['early_episode']} (median first divergence of those "
+        f"that did: {_episode(pa['null_diverge_median'])}; {pa['null_never_diverge']} never did "
+        f"in {s['episodes']} episodes), their largest loss difference was "
         f"{pa['null_loss_rel_max']:.1e}. With each run diverging early at the one-sided 95 % "
         f"upper bound of that rate ({pa['null_rate_upper']:.2%}), a grid of "
         f"{pa['runs']} runs has more than "
         f"{pa['early_runs_max']} such runs with probability at most "
         f"**{pa['false_alarm_upper']:.3%}** (target 1 %). Of the {pa['null_grids']} null grids "
-        f"of three seeds, {pa['null_grids_flagged']} failed (in sample: they set the limits).",
+        f"of three seeds, {pa['null_grids_flagged']} failed (in sample: they set the limits). "
+        f"Held out: the limit set on the first half of the null seeds (episode "
+        f"{pa['held_out_early_episode']}) let {pa['held_out_early']} of the other half's "
+        f"{pa['held_out_runs']} runs diverge early, a false-alarm bound of "
+        f"**{pa['held_out_false_alarm_upper']:.3%}** from runs that set nothing.",
         f"- **Unpaired numbers** (the fallback): caught {n_un} of {len(panel)}, with a number "
         f"outside `z` = {s['z']:.3f} standard errors or the omnibus above `q_max` = "
         f"{s['q_max']:.3f}; false alarms {s['false_alarms']} of {s['false_alarm_triples']} seed "
@@ -378,6 +436,24 @@ def power_markdown(power: pd.DataFrame, s: dict) -> str:
             f"{r['paired: largest loss difference']:.1e} | {r['paired: epsilon differs']} | "
             f"{paired_word} | {r['statistical: numbers outside']} | "
             f"{r['statistical: omnibus']:.3f} | {word(r['statistical: caught'], none)} |")
+    o = s["paired_options"]
+    lines += ["", "## How many early-diverging runs the paired test allows", "",
+              "Per allowance (`runs_max`): the limit episode set on all the null runs and its "
+              "false-alarm bound; set on half the null seeds and measured on the other half "
+              "(held out); and the changes of rule caught. The check uses the allowance that "
+              "catches the most among those whose held-out bound is within 1 %, the smallest "
+              "among ties (`raddqn.study.power.paired_options`): chosen on this panel, so the "
+              "power above is in sample for this one choice of seven.", "",
+              "| runs_max | early episode | false alarms at most | held out: episode | held out: "
+              "early runs | held out: false alarms at most | caught | unperturbed | chosen |",
+              "|---|---|---|---|---|---|---|---|---|"]
+    for r in o.to_dict("records"):
+        lines.append(f"| {r['runs_max']} | {r['early episode']} | "
+                     f"{r['false alarms at most']:.3%} | {r['held-out: early episode']} | "
+                     f"{r['held-out: early']} of {r['held-out: runs']} | "
+                     f"{r['held-out: false alarms at most']:.3%} | {r['caught']} of {r['of']} | "
+                     f"{'passes' if r['unperturbed passes'] else 'FAILS'} | "
+                     f"{'yes' if r['chosen'] else ''} |")
     m = s["metric_sets"]
     lines += ["", "## Which numbers give the unpaired fallback its power", "",
               "Each metric set calibrated the same way (reference, thresholds and false alarms "
