@@ -17,6 +17,7 @@ try:
     from raddqn.study.bundle import BundleError, verify as verify_bundle
     from raddqn.world.cases import get_case
     from raddqn.agent.hyper import Hyper
+    from raddqn.agent.run_id import RUN_PATTERN, run_name, variant_name
     from raddqn.study.defaults import extra_seeds, workflow_defaults
 except ImportError as e:
     sys.exit(f"config error: the workflow needs the raddqn package importable ({e}); "
@@ -105,7 +106,7 @@ CASES = list(config["cases"])
 EXPLORATIONS = list(config["explorations"])
 SYNCS = list(config["syncs"])
 SEEDS = list(config["seeds"])
-VARIANTS = [f"{e}-{s}" for e in EXPLORATIONS for s in SYNCS]
+VARIANTS = [variant_name(e, s) for e in EXPLORATIONS for s in SYNCS]
 TABLE_CASES = list(config["table2_cases"])
 RUN_FILES = ["run.json", "episodes.csv", "trajectories.npz", "visits.npz", "greedy.json",
              "model.pt"]
@@ -225,12 +226,12 @@ def case_ground_truth(case):
 
 
 def case_visits(case):
-    return [f"{DATA}/runs/{case}/{v}/seed{s}/visits.npz" for v in VARIANTS
+    return [f"{DATA}/runs/{run_name(case, v, s)}/visits.npz" for v in VARIANTS
             for s in case_seeds(case)]
 
 
 def run_dir(case, variant, seed):
-    return f"{ROOT}/runs/{case}/{variant}/seed{seed}"
+    return f"{ROOT}/runs/{run_name(case, variant, seed)}"
 
 
 def run_files(case, variant, seed, files=RUN_FILES):
@@ -265,13 +266,14 @@ ALL_TARGETS = [
 
 # -- training jobs (rules/train.smk) ------------------------------------------------------
 GROUPING = config["grouping"]
-_W = {"case": "{case}", "variant": "{case}/{variant}", "run": "{case}/{variant}/seed{seed}"}
+# the runs' names with Snakemake's wildcards for the parts a job's grouping leaves open
+_W = {"case": "{case}", "variant": "{case}/{variant}", "run": RUN_PATTERN}
 _OUT = {
-    "case": [f"{ROOT}/runs/{{case}}/{v}/seed{s}/{f}" for v in VARIANTS for s in SEEDS
+    "case": [f"{ROOT}/runs/{run_name('{case}', v, s)}/{f}" for v in VARIANTS for s in SEEDS
              for f in RUN_FILES],
-    "variant": [f"{ROOT}/runs/{{case}}/{{variant}}/seed{s}/{f}" for s in SEEDS
+    "variant": [f"{ROOT}/runs/{run_name('{case}', '{variant}', s)}/{f}" for s in SEEDS
                 for f in RUN_FILES],
-    "run": [f"{ROOT}/runs/{{case}}/{{variant}}/seed{{seed}}/{f}" for f in RUN_FILES],
+    "run": [f"{ROOT}/runs/{RUN_PATTERN}/{f}" for f in RUN_FILES],
 }
 
 
@@ -279,12 +281,12 @@ def group_runs(wc):
     """Names CASE/VARIANT/seedSEED of the runs one training job trains."""
     variants = [wc.variant] if GROUPING != "case" else VARIANTS
     seeds = [wc.seed] if GROUPING == "run" else SEEDS
-    return [f"{wc.case}/{v}/seed{s}" for v in variants for s in seeds]
+    return [run_name(wc.case, v, s) for v in variants for s in seeds]
 
 
 def extra_runs(wc):
     """Names CASE/VARIANT/seedSEED of a case's extra-seed runs (rule train_extra)."""
-    return [f"{wc.case}/{v}/seed{s}" for v in VARIANTS for s in EXTRA_SEEDS]
+    return [run_name(wc.case, v, s) for v in VARIANTS for s in EXTRA_SEEDS]
 
 
 def train_minutes(wc, attempt, runs=None):

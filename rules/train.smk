@@ -43,7 +43,7 @@ if EXTRA_CASES:
 
     rule train_extra:
         output:
-            [f"{ROOT}/runs/{{case}}/{v}/seed{s}/{f}" for v in VARIANTS for s in EXTRA_SEEDS
+            [f"{ROOT}/runs/{run_name('{case}', v, s)}/{f}" for v in VARIANTS for s in EXTRA_SEEDS
              for f in RUN_FILES],
         log:
             f"{ROOT}/logs/train/{{case}}-extra.log",

@@ -23,6 +23,7 @@ from ..world.cases import Case
 from ..world.core import MAX_MOVES, OBSERVATION_NOISE
 from ..world.ground_truth import OBJECTIVE_FIELDS
 from ..world.reward import GAMMA, RewardConfig
+from .run_id import run_name, variant_name
 
 if TYPE_CHECKING:  # annotations only: the run types need neither at run time
     import numpy as np
@@ -187,7 +188,8 @@ class RunSpec:
 
     @property
     def name(self) -> str:
-        return f"{self.case_id}/{self.exploration}-{self.sync}/seed{self.seed}"
+        """``CASE/EXPLORATION-SYNC/seedSEED`` (:mod:`raddqn.agent.run_id`)."""
+        return run_name(self.case_id, variant_name(self.exploration, self.sync), self.seed)
 
 
 @dataclass

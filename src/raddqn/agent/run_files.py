@@ -1,6 +1,7 @@
 """What a training run writes, and reading it back (open formats only, no pickle).
 
-``results/runs/{case}/{exploration}-{sync}/seed{seed}/``:
+``results/runs/{case}/{exploration}-{sync}/seed{seed}/`` (the run's name,
+:mod:`raddqn.agent.run_id`):
 
 - ``episodes.csv``: one row per episode (:data:`EPISODE_COLUMNS`).
 - ``trajectories.npz``: ``cells`` (flat index ``y * N + x`` of every cell entered, all episodes
@@ -36,7 +37,7 @@ import torch
 from .. import __version__
 from .hyper import LOG_COLUMN, LOG_FIELDS
 
-__all__ = ["EPISODE_COLUMNS", "run_dir", "atomic_write", "write_run", "load_episodes",
+__all__ = ["EPISODE_COLUMNS", "atomic_write", "write_run", "load_episodes",
            "episode_paths", "save_checkpoint", "load_checkpoint", "CHECKPOINT", "PROGRESS",
            "write_progress", "run_progress", "write_greedy", "CheckpointError",
            "CHECKPOINT_EVERY"]
@@ -49,10 +50,6 @@ CHECKPOINT = "checkpoint.pt"
 #: episodes between checkpoints of a training run (its numbers do not depend on it)
 CHECKPOINT_EVERY = 500
 PROGRESS = "progress.json"
-
-
-def run_dir(root, case: str, exploration: str, sync: str, seed: int) -> Path:
-    return Path(root) / case / f"{exploration}-{sync}" / f"seed{seed}"
 
 
 def atomic_write(path: Path, write) -> None:

@@ -19,7 +19,8 @@ from tqdm import tqdm
 
 from .. import __version__
 from ..agent.hyper import EXPLORATIONS, LOG_COLUMN, RELEASE_SEEDS, SYNCS, Hyper, RunSpec
-from ..agent.run_files import CHECKPOINT_EVERY, CheckpointError, run_dir
+from ..agent.run_files import CHECKPOINT_EVERY, CheckpointError
+from ..agent.run_id import RunId
 from ..agent.runner import train_runs
 from ..study.release_log import agreement, format_updates, read_log, read_log_syncs, replay_sync
 from ..world.cases import CaseError, get_case, load_catalogue
@@ -241,20 +242,18 @@ def _runs_file_specs(path) -> list:
 
 def _run_name_spec(name: str):
     """The run of a name CASE/EXPLORATION-SYNC/seedSEED (a run directory below the root)."""
-    parts = name.strip("/").split("/")
-    variant = parts[1].split("-") if len(parts) == 3 else []
-    if len(variant) != 2 or not parts[2].startswith("seed"):
-        raise UsageError(f"--run {name}: expected CASE/EXPLORATION-SYNC/seedSEED, "
-                         "e.g. case1/restricted-vanilla/seed3007")
     try:
-        run_seed = seed(parts[2][4:])
-    except argparse.ArgumentTypeError as e:
-        raise UsageError(f"--run {name}: seed: {e}") from None
-    for k, v, allowed in (("exploration", variant[0], EXPLORATIONS),
-                          ("sync", variant[1], SYNCS)):
-        if v not in allowed:
-            raise UsageError(f"--run {name}: {k} must be one of {', '.join(allowed)}, got {v!r}")
-    return _spec(parts[0], variant[0], variant[1], run_seed)
+        rid = RunId.parse(name)
+    except ValueError as e:
+        raise UsageError(f"--run {name}: {e}") from None
+    if rid.raddqn_variant is None:
+        raise UsageError(f"--run {name}: expected CASE/EXPLORATION-SYNC/seedSEED (train-batch "
+                         f"trains RadDQN; {rid.variant!r} is no exploration-sync variant), "
+                         "e.g. case1/restricted-vanilla/seed3007")
+    problem = seed_problem(rid.seed)
+    if problem:
+        raise UsageError(f"--run {name}: seed: {problem}")
+    return _spec(rid.case, *rid.raddqn_variant, rid.seed)
 
 
 def cmd_replay_sync(args) -> int:
@@ -299,7 +298,7 @@ def cmd_train_batch(args) -> int:
                 raise UsageError(f"run {s.name} is listed twice (a --case, --exploration, "
                                  "--sync or --seed value is repeated)")
             seen.add(s.name)
-    dirs = [run_dir(args.out, s.case_id, s.exploration, s.sync, s.seed) for s in specs]
+    dirs = [Path(args.out) / s.name for s in specs]
     return _train(args, specs, dirs)
 
 

@@ -32,6 +32,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from ..agent.run_id import RunId
+
 __all__ = ["BundleError", "make_bundle", "verify", "read_manifest", "machine_name"]
 
 MANIFEST = "manifest.json"
@@ -109,7 +111,8 @@ def make_bundle(results, out, cases, *, commit=None, machine=None, wall_time_s=N
                  (results / "summary" / c / "runs.csv", f"summary/{c}/runs.csv", "copy"),
                  (gz, f"summary/{c}/episodes.csv.xz", "xz")]
         for r in runs.itertuples():
-            d = results / "runs" / c / f"{r.exploration}-{r.sync}" / f"seed{r.seed}"
+            run = RunId.of(c, r.exploration, r.sync, int(r.seed))
+            d = run.directory(results / "runs")
             try:
                 meta = json.loads((d / "run.json").read_text())
             except (OSError, ValueError) as e:
@@ -118,8 +121,7 @@ def make_bundle(results, out, cases, *, commit=None, machine=None, wall_time_s=N
                 raise BundleError(f"{d / 'run.json'}: status {meta.get('status')!r}, not "
                                   "complete: finish training before bundling")
             metas.append(meta)
-            plan.append((d / "visits.npz", f"runs/{c}/{r.exploration}-{r.sync}/seed{r.seed}/"
-                         "visits.npz", "copy"))
+            plan.append((d / "visits.npz", f"runs/{run.name}/visits.npz", "copy"))
     for src, _, _ in plan:
         if not src.exists():
             raise BundleError(f"{src}: no such file")

@@ -25,6 +25,7 @@ import pandas as pd
 
 from ..agent.hyper import VARIANTS, variant_label
 from ..agent.run_files import atomic_write
+from ..agent.run_id import RunId
 from ..world.cases import get_case
 from ..world.reward import RewardConfig, exposure_field, path_exposure, reward_field
 from .defaults import CONFIDENCE, FIGURE_VARIANT, INTERVAL_METHOD, PAPER_CASES, WINDOW
@@ -107,7 +108,8 @@ class Results:
         e, s = variant
         out = None
         for seed in self.seeds(cid):
-            with np.load(self.root / "runs" / cid / f"{e}-{s}" / f"seed{seed}" / "visits.npz") as d:
+            with np.load(RunId.of(cid, e, s, seed).directory(self.root / "runs")
+                         / "visits.npz") as d:
                 out = d[key].astype(float) if out is None else out + d[key]
         return out
 

@@ -36,6 +36,7 @@ import yaml
 
 from ..agent.fingerprint import describe, fingerprint_id
 from ..agent.hyper import VARIANTS, Hyper
+from ..agent.run_id import RunId
 from ..world.cases import get_case
 from ..world.ground_truth import ground_truth
 from .check import (
@@ -114,7 +115,7 @@ def run_grid(work: Path, name: str, grid: dict, seeds, sets: dict, step: str,
              for a in ("--set", f"{k}={json.dumps(v)}")]
     jobs = []
     for c in grid["cases"]:
-        runs = [f"{c}/{e}-{s}/seed{seed}" for e, s in VARIANTS for seed in seeds]
+        runs = [RunId.of(c, e, s, seed).name for e, s in VARIANTS for seed in seeds]
         jobs.append([sys.executable, "-c", _MAIN, "train-batch", "--run", *runs,
                      "--out", str(d / "runs"), "--episodes", str(grid["episodes"]), *flags,
                      "--step", step, "--threads", "1", "--quiet"])
@@ -129,7 +130,8 @@ def run_grid(work: Path, name: str, grid: dict, seeds, sets: dict, step: str,
     tables = []
     for c in grid["cases"]:
         gt = ground_truth(get_case(c), hyper)
-        dirs = [d / "runs" / c / f"{e}-{s}" / f"seed{seed}" for e, s in VARIANTS for seed in seeds]
+        dirs = [RunId.of(c, e, s, seed).directory(d / "runs") for e, s in VARIANTS
+                for seed in seeds]
         runs, _ = summarize_case(dirs, gt, grid["window"], *grid["dnc"])
         tables.append(runs)
     t = pd.concat(tables, ignore_index=True)
