@@ -3,6 +3,9 @@ below it), no module imports another that imports it back (directly or through o
 module hides an import of the package inside a function."""
 
 import ast
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -147,3 +150,16 @@ def test_no_module_imports_the_package_inside_a_function():
 
 def test_the_run_files_module_depends_on_the_run_types_only():
     assert _graph()["agent.run_files"] <= {"agent.hyper", ""}
+
+
+def test_the_fingerprint_reads_the_compiler_without_the_trainer():
+    """raddqn.agent.fingerprint names the compiler through raddqn.agent.compiler, which needs
+    neither the fused step nor the trainer (nor torch), so importing it loads none of them."""
+    code = ("import sys, raddqn.agent.compiler; torch = 'torch' in sys.modules; "
+            "import raddqn.agent.fingerprint; "
+            "print(torch, *(m in sys.modules for m in ('raddqn.agent.fused', "
+            "'raddqn.agent.train')))")
+    env = {**os.environ, "PYTHONPATH": str(PKG.parent)}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                         check=True).stdout.split()
+    assert out == ["False", "False", "False"]

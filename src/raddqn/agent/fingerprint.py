@@ -27,7 +27,7 @@ from pathlib import Path
 
 import torch
 
-from .fused import compiler_version
+from .compiler import compiler_version
 
 __all__ = ["machine_fingerprint", "fingerprint_id", "describe", "FIELDS", "BITS"]
 

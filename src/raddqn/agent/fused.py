@@ -33,11 +33,9 @@ the reference.
 from __future__ import annotations
 
 import ctypes
-import functools
 import hashlib
 import os
 import platform
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -46,6 +44,7 @@ from pathlib import Path
 
 import torch
 
+from .compiler import find_compiler, version_output
 from .hyper import LOG_COLUMN, Hyper
 from .replay import key_dtype
 from .train import Trainer
@@ -97,25 +96,6 @@ class _Batch(ctypes.Structure):
     ]
 
 
-def _compiler() -> str | None:
-    cxx = os.environ.get("CXX") or "c++"
-    return shutil.which(cxx) or (None if os.environ.get("CXX") else shutil.which("g++"))
-
-
-@functools.cache
-def compiler_version() -> str | None:
-    """The first line of the compiler's ``--version`` (None without a compiler): part of the
-    machine fingerprint of fused-step runs (:mod:`raddqn.agent.fingerprint`)."""
-    cxx = _compiler()
-    if cxx is None:
-        return None
-    try:
-        out = subprocess.run([cxx, "--version"], capture_output=True, text=True, timeout=60)
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return (out.stdout.splitlines() or [""])[0].strip() or None
-
-
 def _cpu_fingerprint() -> str:
     """The CPU's model and feature flags (what -march=native compiles for)."""
     info = ""
@@ -141,15 +121,11 @@ def _build(defines: tuple[str, ...] = ()) -> Path:
     """Compile the library (or find it cached); raises RuntimeError with a one-line reason.
     ``defines`` (``NAME=VALUE``) build a variant, for tests (``RADDQN_VW=4``: another vector
     width)."""
-    cxx = _compiler()
+    cxx = find_compiler()
     if cxx is None:
         raise RuntimeError("no C++ compiler (c++, g++ or $CXX) on PATH")
     src = resources.files("raddqn.agent").joinpath("csrc", SOURCE).read_bytes()
-    try:
-        version = subprocess.run([cxx, "--version"], capture_output=True, text=True,
-                                 timeout=60).stdout
-    except (OSError, subprocess.SubprocessError) as e:
-        raise RuntimeError(f"{cxx} --version failed: {e}") from None
+    version = version_output(cxx)
     flags = [*FLAGS, *(f"-D{d}" for d in defines)]
     key = hashlib.sha256(b"\0".join([src, version.encode(), " ".join(flags).encode(),
                                      _cpu_fingerprint().encode()])).hexdigest()[:16]
