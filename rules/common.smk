@@ -19,6 +19,7 @@ try:
     from raddqn.agent.hyper import Hyper
     from raddqn.agent.run_id import RUN_PATTERN, run_name, variant_name
     from raddqn.study.defaults import extra_seeds, workflow_defaults
+    from raddqn.world.core import MAX_MOVES
 except ImportError as e:
     sys.exit(f"config error: the workflow needs the raddqn package importable ({e}); "
              "install it with `pip install -e .` in the environment that runs snakemake")
@@ -291,9 +292,11 @@ def extra_runs(wc):
 
 def train_minutes(wc, attempt, runs=None):
     # generous wall-time estimate for a cluster: about 1.2 ms per run and move on one core,
-    # at most 31 moves per episode
+    # at most MAX_MOVES + 1 moves per episode (the default move limit: an episode fails after
+    # move MAX_MOVES + 1)
     n = len(runs or group_runs(wc))
-    return max(10, int(n * config["episodes"] * 31 * 1.2e-3 / 60 / config["threads"]) * attempt)
+    minutes = n * config["episodes"] * (MAX_MOVES + 1) * 1.2e-3 / 60 / config["threads"]
+    return max(10, int(minutes) * attempt)
 
 
 # -- figures (rules/figures.smk) -----------------------------------------------------------

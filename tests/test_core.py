@@ -14,9 +14,10 @@ from raddqn.world.core import (
     FAIL_NONE,
     GridBatch,
     neighbour_table,
+    observation_size,
 )
 from raddqn.world.env import RadGridEnv
-from raddqn.world.reward import RewardConfig
+from raddqn.world.reward import RewardConfig, exposure_field
 
 THREE = ("v1", "v2", "v3")
 
@@ -57,6 +58,7 @@ def test_neighbour_table_3x3():
 def test_tables_hand_values(cases):
     b = GridBatch([cases["case1"]])
     assert (b.R, b.N, b.K, b.C, b.obs_dim) == (1, 10, 2, 100, 400)
+    assert observation_size(cases["case1"]) == 400
     # cell (0, 8) = 80: 1/145 - 5/40 - 5/50
     assert float(b.reward_table[0, 80]) == pytest.approx(1 / 145 - 0.225, rel=1e-6)
     assert float(b.exposure_table[0, 80]) == pytest.approx(0.225, rel=1e-6)
@@ -261,3 +263,10 @@ def test_core_move_limit_and_win_order():
     b = GridBatch([room], max_moves=5)
     fails = [int(b.step(torch.tensor([right]))[3][0]) for _ in range(6)]
     assert fails == [FAIL_NONE] * 5 + [FAIL_MOVE_LIMIT]
+
+
+def test_impassable_cells_are_the_sources_where_the_exposure_is_infinite(cases):
+    for c in cases.values():
+        assert c.impassable == {s.pos for s in c.sources}
+        assert (c.passable() == np.isfinite(exposure_field(c))).all()
+        assert (GridBatch([c]).passable[0].numpy() == c.passable().ravel()).all()

@@ -16,7 +16,7 @@ from pathlib import Path
 import torch
 
 from ..world.cases import Case, get_case
-from ..world.core import GridBatch
+from ..world.core import GridBatch, observation_size
 from ..world.reward import discounted_return
 from .hyper import Hyper
 from .qnet import STATE_DICT_NAMES, state_dict_problem
@@ -103,7 +103,7 @@ def recompute_greedy(directory) -> dict:
     except Exception as e:  # a truncated or foreign file: zip, pickle or torch errors alike
         raise ValueError(f"{model_p}: not a readable model ({type(e).__name__}: "
                          f"{str(e).splitlines()[0] if str(e) else 'no detail'})") from None
-    problem = state_dict_problem(params, (case.n_sources + 2) * case.grid_size ** 2, h.hidden)
+    problem = state_dict_problem(params, observation_size(case), h.hidden)
     if problem:
         raise ValueError(f"{model_p}: not this run's network: {problem}")
     return greedy_summary(params, case, h, seed=seed)

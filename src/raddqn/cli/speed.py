@@ -35,6 +35,7 @@ from ..agent.runner import train_runs
 from ..agent.train import Trainer
 from ..study.defaults import PAPER_CASES
 from ..world.cases import get_case
+from ..world.core import observation_size
 from .common import UsageError, add_cases_flag, checked_step, positive_int, resolve_device
 
 __all__ = ["add_bench_command", "main", "matmul_flops", "peak_gemm_flops"]
@@ -94,7 +95,7 @@ def _row(name, specs, h, device, cases_path, peak, step="auto") -> Row:
     _sync(device)
     wall = time.perf_counter() - t
     moves = sum(r.moves for r in res)
-    d_in = (res[0].case.n_sources + 2) * res[0].case.grid_size ** 2
+    d_in = observation_size(res[0].case)
     flops = sum(matmul_flops(r.moves, d_in, h) for r in res)
     ticks = max(r.moves for r in res)
     return Row(name, len(specs), wall, wall / len(specs), moves, moves / wall,

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from ..data import data_file
@@ -64,6 +65,21 @@ class Case:
     @property
     def n_sources(self) -> int:
         return len(self.sources)
+
+    @property
+    def impassable(self) -> frozenset[tuple[int, int]]:
+        """The cells (x, y) a walk may not enter: the sources', where the exposure is infinite
+        (:func:`raddqn.world.reward.exposure_field`). The one home of the rule: the
+        catalogue's reachability check, the batched floor and the ground truth read it."""
+        return frozenset(s.pos for s in self.sources)
+
+    def passable(self) -> np.ndarray:
+        """``[y, x]`` booleans, True where a walk may enter (every cell but the
+        :attr:`impassable` ones)."""
+        ok = np.ones((self.grid_size, self.grid_size), dtype=bool)
+        for x, y in self.impassable:
+            ok[y, x] = False
+        return ok
 
     def cell(self, pos: tuple[int, int]) -> int:
         """Flat index of cell (x, y): ``y * N + x`` (the release's row-major (row, col))."""
@@ -193,19 +209,21 @@ def case_from_dict(
             raise ctx.fail(f"{f}.pos", f"{list(pos)} is already taken by {taken[pos]}")
         taken[pos] = f"source {s['name']}"
         sources.append(Source(s["name"], pos, float(s["strength"])))
-    if not _reachable(n, start, exit_, {s.pos for s in sources}):
+    screened = d.get("screened", False)
+    case = Case(case_id, d["title"], n, start, exit_, tuple(sources), d["provenance"].strip(),
+                screened)
+    if not _reachable(case):
         raise ctx.fail("sources", f"the exit {list(exit_)} cannot be reached from the start "
                        f"{list(start)}: the sources wall it off")
-    screened = d.get("screened", False)
     if not isinstance(screened, bool):
         raise ctx.fail("screened", f"expected true or false, got {screened!r}")
-    return Case(case_id, d["title"], n, start, exit_, tuple(sources), d["provenance"].strip(),
-                screened)
+    return case
 
 
-def _reachable(n: int, start, exit_, blocked: set) -> bool:
-    """Whether the exit can be reached from the start by the 8 moves over free cells."""
-    seen, todo = {start}, [start]
+def _reachable(case: Case) -> bool:
+    """Whether the exit can be reached from the start by the 8 moves over passable cells."""
+    n, exit_, blocked = case.grid_size, case.exit, case.impassable
+    seen, todo = {case.start}, [case.start]
     while todo:
         x, y = todo.pop()
         for dx in (-1, 0, 1):

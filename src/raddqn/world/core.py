@@ -28,7 +28,7 @@ from .cases import Case
 from .reward import RewardConfig, exposure_field, reward_field
 
 __all__ = ["ACTIONS", "ACTION_NAMES", "GridBatch", "FAIL_NONE", "FAIL_MOVE_LIMIT", "FAIL_DEAD_END",
-           "render_ascii", "MAX_MOVES", "OBSERVATION_NOISE"]
+           "render_ascii", "MAX_MOVES", "OBSERVATION_NOISE", "observation_size"]
 
 #: the move limit (the release's): an episode fails after move MAX_MOVES + 1 without reaching E
 MAX_MOVES = 30
@@ -45,6 +45,12 @@ ACTIONS: tuple[tuple[int, int], ...] = (
 ACTION_NAMES = ("up", "down", "left", "right", "up-right", "up-left", "down-right", "down-left")
 
 FAIL_NONE, FAIL_MOVE_LIMIT, FAIL_DEAD_END = 0, 1, 2
+
+
+def observation_size(case: Case) -> int:
+    """Length of a case's flattened observation: (K + 2) planes of N x N (player, goal, the K
+    sources), the network's input width."""
+    return (case.n_sources + 2) * case.grid_size ** 2
 
 
 def neighbour_table(n: int) -> np.ndarray:
@@ -77,7 +83,7 @@ class GridBatch:
         reward = reward or RewardConfig()
         self.cases, self.reward_cfg, self.max_moves = list(cases), reward, max_moves
         self.R, self.N, self.K, self.C = len(cases), n, k, n * n
-        self.obs_dim = (k + 2) * self.C
+        self.obs_dim = observation_size(cases[0])
         self.device, self.dtype = torch.device(device), dtype
         dev = self.device
 
@@ -87,14 +93,15 @@ class GridBatch:
         self.nbr_safe = nbr.clamp(min=0)
         rew = np.stack([reward_field(c, reward).ravel() for c in cases])
         expo = np.stack([exposure_field(c, reward.gamma_const).ravel() for c in cases])
-        self.passable = torch.as_tensor(np.isfinite(expo), device=dev)
+        passable = np.stack([c.passable().ravel() for c in cases])  # not a source cell
+        self.passable = torch.as_tensor(passable, device=dev)
         # (R, C, 8): the move stays inside the grid and does not enter a source (fixed per
         # floor); only the visited test changes during an episode
         self.open_moves = self.nbr_in & self.passable[:, self.nbr_safe]
         # Source cells are never entered; keep their table entries finite but meaningless.
-        self.reward_table = torch.as_tensor(np.where(np.isfinite(rew), rew, 0.0), dtype=dtype,
+        self.reward_table = torch.as_tensor(np.where(passable, rew, 0.0), dtype=dtype,
                                             device=dev)
-        self.exposure_table = torch.as_tensor(np.where(np.isfinite(expo), expo, 0.0),
+        self.exposure_table = torch.as_tensor(np.where(passable, expo, 0.0),
                                               dtype=dtype, device=dev)
         self.start = torch.tensor([c.cell(c.start) for c in cases], device=dev)
         self.exit = torch.tensor([c.cell(c.exit) for c in cases], device=dev)

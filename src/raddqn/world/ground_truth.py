@@ -85,10 +85,11 @@ def graph(case: Case, gamma_const: float = 1.0) -> nx.Graph:
     """
     field = exposure_field(case, gamma_const)
     n = case.grid_size
+    passable = case.passable()
     g = nx.Graph()
     for y in range(n):
         for x in range(n):
-            if np.isfinite(field[y, x]):
+            if passable[y, x]:
                 g.add_node((x, y), exposure=float(field[y, x]))
     for (x, y) in list(g.nodes):
         for dx, dy in ACTIONS:
@@ -186,7 +187,7 @@ def _dp_bounds(case: Case, rew: np.ndarray, gamma: float, horizon: int) -> np.nd
     s, e = case.cell(case.start), case.cell(case.exit)
     ok = (nbr >= 0)
     tgt = np.where(ok, nbr, 0)
-    ok &= np.isfinite(rew)[tgt] & (tgt != s)
+    ok &= case.passable().ravel()[tgt] & (tgt != s)
     r_t = np.where(ok, rew[tgt], -np.inf)
     v = np.full((horizon + 1, c), -np.inf)
     v[:, e] = 0.0
@@ -198,18 +199,20 @@ def _dp_bounds(case: Case, rew: np.ndarray, gamma: float, horizon: int) -> np.nd
     return v
 
 
-def _moves(case: Case, rew: np.ndarray) -> list[list[int]]:
+def _moves(case: Case) -> list[list[int]]:
     """Passable targets of each cell (never S, which counts as visited from the start)."""
     nbr = neighbour_table(case.grid_size)
     s = case.cell(case.start)
+    ok = case.passable().ravel()
     out: list[list[int]] = []
     for c in range(nbr.shape[0]):
-        out.append([int(t) for t in nbr[c] if t >= 0 and t != s and np.isfinite(rew[t])])
+        out.append([int(t) for t in nbr[c] if t >= 0 and t != s and ok[t]])
     return out
 
 
 def _history_bounds(
-    moves: list[list[int]], rew: np.ndarray, e: int, gamma: float, horizon: int, m: int
+    moves: list[list[int]], rew: np.ndarray, passable: np.ndarray, e: int, gamma: float,
+    horizon: int, m: int
 ) -> tuple[dict[tuple[int, ...], int], list[list[float]]]:
     """A tighter relaxation for the branch and bound: the DP of :func:`_dp_bounds` over states
     made of the last ``m`` cells of the walk, so that a walk never re-enters any of its last
@@ -217,9 +220,9 @@ def _history_bounds(
 
     Returns ``(index, V)``: ``index`` maps a history (a tuple of ``m`` distinct successive
     cells) to its row and ``V[k][row]`` bounds the discounted return still to come from that
-    state with k moves left.
+    state with k moves left. ``passable`` is :meth:`Case.passable`, flattened.
     """
-    states: list[tuple[int, ...]] = [(c,) for c in range(len(moves)) if np.isfinite(rew[c])]
+    states: list[tuple[int, ...]] = [(c,) for c in range(len(moves)) if passable[c]]
     for _ in range(m - 1):
         states = [h + (d,) for h in states if h[-1] != e for d in moves[h[-1]] if d not in h]
     index = {h: i for i, h in enumerate(states)}
@@ -287,7 +290,7 @@ def optimum(
     ub = float(v[horizon, s])
     if not math.isfinite(ub):
         raise ValueError(f"case '{case.id}': E cannot be reached from S within {horizon} moves")
-    moves = _moves(case, rew)
+    moves = _moves(case)
 
     # Greedy walk on the DP values: exact when it visits no cell twice.
     walk, k, c = [s], horizon, s
@@ -322,7 +325,9 @@ def _branch_and_bound(
     """Exact depth-first branch and bound over simple S-E paths of at most ``horizon`` moves
     (see :func:`optimum`). Returns (best path as flat cells, certified, nodes expanded)."""
     s, e = case.cell(case.start), case.cell(case.exit)
-    tables = [_history_bounds(moves, rew, e, gamma, horizon, m) for m in range(1, HISTORY + 1)]
+    ok = case.passable().ravel()
+    tables = [_history_bounds(moves, rew, ok, e, gamma, horizon, m)
+              for m in range(1, HISTORY + 1)]
     rl = rew.tolist()
     gp = [gamma**t for t in range(horizon + 2)]
     best_value, best_path = -math.inf, None
