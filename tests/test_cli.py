@@ -203,6 +203,14 @@ def test_ground_truth_text(run_main):
     rc, out, err = run_main("ground-truth", "case1")
     assert (rc, err) == (0, "")
     assert "Dijkstra" in out and str(ANTI_DIAGONAL) in out
+    assert "largest discounted return, gamma 0.9)" in out
+
+
+def test_ground_truth_text_names_the_gamma_it_solved_for(run_main):
+    pytest.importorskip("raddqn.world.ground_truth")
+    rc, out, err = run_main("ground-truth", "case1", "--gamma", "0.75")
+    assert (rc, err) == (0, "")
+    assert "largest discounted return, gamma 0.75)" in out and "gamma 0.9" not in out
 
 
 # -- bad input: one line, exit 2, nothing written -----------------------------------------

@@ -92,7 +92,7 @@ def cmd_ground_truth(args) -> int:
     print(f"  exposure {d['exposure']:.4f}, steps {d['steps']}, optimal paths {d['n_optimal']}")
     print(f"  return {d['return']:.4f}, discounted {d['discounted_return']:.4f}, "
           f"per step {d['reward_per_step']:.4f}")
-    print("optimum of the agent's objective (largest discounted return, gamma 0.9)")
+    print(f"optimum of the agent's objective (largest discounted return, gamma {hyper.gamma:g})")
     print(f"  path {o['path']}")
     print(f"  discounted {o['discounted_return']:.4f} (upper bound {o['upper_bound']:.4f}, "
           f"certified {o['certified']})")
