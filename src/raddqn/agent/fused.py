@@ -49,8 +49,8 @@ from .hyper import LOG_COLUMN, Hyper
 from .replay import key_dtype
 from .train import Trainer
 
-__all__ = ["FusedTrainer", "STEPS", "fused_step_problem", "resolve_step", "make_trainer",
-           "load_library", "library_variant", "build_info", "gemm", "periods", "FLAGS"]
+__all__ = ["FusedTrainer", "STEPS", "fused_step_problem", "resolve_step", "load_library",
+           "library_variant", "build_info", "gemm", "periods", "FLAGS"]
 
 STEPS = ("auto", "fused", "reference")  #: the trainer's step: fused where it can, or one
 FLAGS = ("-O3", "-march=native", "-ffp-contract=off", "-mprefer-vector-width=512", "-fopenmp",
@@ -255,22 +255,12 @@ def resolve_step(step: str, hyper: Hyper | None = None, device="cpu") -> str:
     return "reference"
 
 
-def make_trainer(specs, hyper: Hyper | None = None, cases_path=None, device="cpu",
-                 step: str = "auto") -> Trainer:
-    """A :class:`FusedTrainer` or a reference :class:`raddqn.agent.train.Trainer`, as
-    :func:`resolve_step` decides."""
-    cls = FusedTrainer if resolve_step(step, hyper, device) == "fused" else Trainer
-    return cls(specs, hyper, cases_path, device)
-
-
 class FusedTrainer(Trainer):
     """:class:`raddqn.agent.train.Trainer` whose :meth:`tick` trains every run through the rest of
     the current chunk of ``h.chunk`` ticks in compiled code (CPU, float32): each run on one
     thread, move after move with its weights hot in cache, its episode ends included. Between
     calls, the random streams are refilled and finished runs retired, as the reference does
     it; checkpoints fall on chunk boundaries there too, so nothing else changes."""
-
-    step_name = "fused"
 
     def __init__(self, specs, hyper=None, cases_path=None, device="cpu", profile=False):
         problem = fused_step_problem(hyper, device)

@@ -16,7 +16,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, fields
 from typing import TYPE_CHECKING
 
 from ..world.cases import Case
@@ -31,7 +31,8 @@ if TYPE_CHECKING:  # annotations only: the run types need neither at run time
 
 __all__ = [
     "EXPLORATIONS", "SYNCS", "VARIANTS", "variant_label", "ACTION_TYPES", "LOG_FIELDS",
-    "LOG_COLUMN", "RELEASE_SEEDS", "WIN_HISTORIES", "OBJECTIVE_FIELDS", "Hyper", "RunSpec", "RunResult", "TrainingError",
+    "LOG_COLUMN", "RELEASE_SEEDS", "WIN_HISTORIES", "OBJECTIVE_FIELDS", "Hyper", "RunSpec",
+    "RunResult",
 ]
 
 EXPLORATIONS = ("vanilla", "restricted", "partial")  #: exp_v, exp_r, exp_pr (Algorithm 1)
@@ -60,10 +61,6 @@ def variant_label(variant: tuple[str, str], style: str = "plain") -> str:
         return f"exp_{e} & S_{s}"
     amp = {"math": "&", "latex": r"\&"}[style]
     return f"exp$_{{{e}}}$ {amp} S$_{{{s}}}$"
-
-
-class TrainingError(RuntimeError):
-    """A run that cannot go on (for example its loss became NaN)."""
 
 
 @dataclass(frozen=True)
@@ -204,4 +201,3 @@ class RunResult:
     moves: int
     status: str = "complete"
     error: str = ""
-    extra: dict = field(default_factory=dict)

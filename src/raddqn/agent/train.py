@@ -60,8 +60,6 @@ def run_generator(seed: int, device) -> torch.Generator:
 class Trainer:
     """R runs in lockstep. Lanes may be removed (finished or failed runs) between ticks."""
 
-    step_name = "reference"  #: the plain-PyTorch step (raddqn.agent.fused has the compiled one)
-
     def __init__(self, specs: Sequence[RunSpec], hyper: Hyper | None = None,
                  cases_path=None, device: str = "cpu"):
         if not specs:

@@ -26,7 +26,7 @@ from .defaults import DNC_LAST_EPISODES, DNC_MIN_WIN_RATE, EARLY_FRACTION, NEAR,
 from .metrics import frechet_many
 from .stats import convergence_episode, moving_average
 
-__all__ = ["KEYS", "summarize_run", "summarize_case", "read_table", "write_table"]
+__all__ = ["KEYS", "summarize_run", "summarize_case", "write_table"]
 
 KEYS = ["case", "exploration", "sync", "seed"]
 
@@ -133,10 +133,6 @@ def summarize_case(run_dirs: Sequence, gt: dict, window: int = WINDOW,
         eps.append(ep)
     runs = pd.DataFrame(rows).sort_values(KEYS, kind="stable").reset_index(drop=True)
     return runs, pd.concat(eps, ignore_index=True)
-
-
-def read_table(path) -> pd.DataFrame:
-    return pd.read_csv(path)
 
 
 def write_table(df: pd.DataFrame, path) -> None:
