@@ -109,6 +109,30 @@ def test_the_steps_resolve_and_record_themselves(tmp_path):
         assert json.loads((tmp_path / step / "run.json").read_text())["step"] == step
 
 
+def test_the_ctypes_batch_mirrors_the_compiled_one_field_by_field():
+    """The C++ step exports each Batch field's name, offsetof and sizeof; loading checks the
+    ctypes mirror against them, and a mirror with two fields swapped or one of another type
+    is refused naming the field."""
+    import ctypes
+
+    lib = fused.load_library()
+    theirs = fused.compiled_layout(lib)
+    assert theirs == fused.batch_layout(fused._Batch) and len(theirs) > 90
+    fused.check_layout(lib)
+    fields = list(fused._Batch._fields_)
+    names = [f[0] for f in fields]
+    i = names.index("gamma")
+    swapped = [*fields[:i], fields[i + 1], fields[i], *fields[i + 2:]]  # two doubles
+    retyped = [(n, ctypes.c_int32) if n == "k0" else (n, *t) for n, *t in fields]
+    for bad, field in ((swapped, "gamma"), (retyped, "k0")):
+        struct = type("Bad", (ctypes.Structure,), {"_fields_": bad})
+        with pytest.raises(RuntimeError, match=f"C\\+\\+ {field} "):
+            fused.check_layout(lib, struct)
+    short = type("Short", (ctypes.Structure,), {"_fields_": fields[:-1]})
+    with pytest.raises(RuntimeError, match=f"{len(fields)} fields of .* {len(fields) - 1} of"):
+        fused.check_layout(lib, short)
+
+
 def test_without_a_compiler_auto_falls_back_in_one_line_and_fused_refuses(tmp_path):
     """A fresh process with no compiler on PATH and an empty build cache: ``auto`` trains with
     the reference step after one line on stderr; ``--step fused`` is a one-line usage error."""

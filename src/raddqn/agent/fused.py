@@ -50,7 +50,7 @@ from .replay import key_dtype
 from .train import Trainer
 
 __all__ = ["FusedTrainer", "STEPS", "fused_step_problem", "resolve_step", "load_library",
-           "library_variant", "build_info", "gemm", "periods", "FLAGS"]
+           "check_layout", "library_variant", "build_info", "gemm", "periods", "FLAGS"]
 
 STEPS = ("auto", "fused", "reference")  #: the trainer's step: fused where it can, or one
 FLAGS = ("-O3", "-march=native", "-ffp-contract=off", "-mprefer-vector-width=512", "-fopenmp",
@@ -177,9 +177,41 @@ def _open(path: Path) -> ctypes.CDLL:
     lib.raddqn_gemm.argtypes = [_I, _I, _I, _P, _P, _P]
     lib.raddqn_periods.restype = None
     lib.raddqn_periods.argtypes = [_I, _P, _P, _F, _P]
-    if lib.raddqn_batch_size() != ctypes.sizeof(_Batch):
-        raise RuntimeError("the compiled Batch and raddqn.agent.fused._Batch differ")
+    lib.raddqn_batch_fields.restype = ctypes.c_char_p
+    lib.raddqn_batch_layout.restype = ctypes.c_int64
+    lib.raddqn_batch_layout.argtypes = [_P, _I]
+    check_layout(lib)
     return lib
+
+
+def batch_layout(struct: type[ctypes.Structure]) -> list[tuple[str, int, int]]:
+    """(name, offset, size) of each field of a ctypes structure, in order."""
+    return [(name, getattr(struct, name).offset, getattr(struct, name).size)
+            for name, *_ in struct._fields_]
+
+
+def compiled_layout(lib: ctypes.CDLL) -> list[tuple[str, int, int]]:
+    """(name, offsetof, sizeof) of each field of the compiled ``Batch``, in order."""
+    names = lib.raddqn_batch_fields().decode().rstrip(",").split(",")
+    out = (_I * (2 * len(names)))()
+    if lib.raddqn_batch_layout(ctypes.addressof(out), len(names)) != len(names):
+        raise RuntimeError("the compiled Batch's field list and layout differ in length")
+    return [(n, out[2 * i], out[2 * i + 1]) for i, n in enumerate(names)]
+
+
+def check_layout(lib: ctypes.CDLL, struct: type[ctypes.Structure] = _Batch) -> None:
+    """Check the ctypes mirror ``struct`` against the compiled ``Batch`` field by field (name,
+    offset, size) and in total size; a RuntimeError names the first field that differs."""
+    ours, theirs = batch_layout(struct), compiled_layout(lib)
+    for i, (a, b) in enumerate(zip(ours, theirs, strict=False)):
+        if a != b:
+            raise RuntimeError(f"the compiled Batch and raddqn.agent.fused.{struct.__name__} "
+                               f"differ at field {i}: C++ {b[0]} (offset {b[1]}, {b[2]} bytes),"
+                               f" ctypes {a[0]} (offset {a[1]}, {a[2]} bytes)")
+    if len(ours) != len(theirs) or lib.raddqn_batch_size() != ctypes.sizeof(struct):
+        raise RuntimeError(f"the compiled Batch and raddqn.agent.fused.{struct.__name__} "
+                           f"differ: {len(theirs)} fields of {lib.raddqn_batch_size()} bytes "
+                           f"in C++, {len(ours)} of {ctypes.sizeof(struct)} in ctypes")
 
 
 def library_variant(*defines: str) -> ctypes.CDLL:

@@ -28,6 +28,7 @@
 #include <utility>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <cstring>
 #include <vector>
@@ -267,6 +268,47 @@ struct Batch {
 };
 
 int64_t raddqn_batch_size() { return sizeof(Batch); }
+
+// Batch's fields in order (X-macro), so that raddqn.agent.fused checks its ctypes mirror field
+// by field: name, offset and size of each (raddqn_batch_layout).
+#define RADDQN_BATCH_FIELDS(X)                                                                \
+  X(R) X(D) X(H1) X(H2) X(C) X(M) X(B) X(T) X(NLOG) X(threads) X(psize) X(key64) X(noise)      \
+  X(peek_release) X(max_moves) X(episodes) X(win_history_clean) X(pr_min_episodes)             \
+  X(pr_window) X(improv_min_episodes) X(improv_min_wins) X(improv_last_wins)                   \
+  X(improv_exclude_last) X(c_return) X(c_disc_return) X(c_type) X(c_loss_sum) X(c_loss_count)  \
+  X(c_sync_regular) X(c_sync_fast) X(c_sync_slow) X(gamma) X(slope) X(lr) X(beta1) X(beta2)    \
+  X(adam_eps) X(sync_every) X(slowness) X(eps_min) X(eps_decay) X(pr_threshold) X(c_steps)     \
+  X(c_win) X(c_epsilon) X(k0) X(count0) X(ptr0) X(step0) X(nbr) X(open_moves) X(reward_table)  \
+  X(exit) X(start) X(base_obs) X(pos) X(visited) X(moves) X(mask) X(P) X(PT) X(m1) X(m2) X(S)  \
+  X(S2) X(ARQ) X(obs) X(prev_r) X(first) X(eps) X(allowed) X(expl) X(t_u) X(t_v) X(t_noise)    \
+  X(t_keys) X(code_buf) X(unsynced) X(improv) X(sync_F) X(fast_ok) X(slow_ok) X(acc) X(disc)   \
+  X(logs) X(bad) X(ep) X(entries) X(wins) X(win_hist) X(win_steps) X(steps_hist)               \
+  X(steps_total) X(rwf) X(rwf_best) X(rwf_new_max) X(prof)
+
+// The field names, comma-separated, in order.
+const char* raddqn_batch_fields() {
+#define RADDQN_NAME(f) #f ","
+  return RADDQN_BATCH_FIELDS(RADDQN_NAME);
+#undef RADDQN_NAME
+}
+
+// Writes offsetof and sizeof of each field (in the order of raddqn_batch_fields) into
+// out[2 i] and out[2 i + 1]; out holds 2 * n entries; returns the number of fields (nothing
+// is written when n is smaller).
+int64_t raddqn_batch_layout(int64_t* out, int64_t n) {
+  int64_t count = 0;
+#define RADDQN_COUNT(f) count++;
+  RADDQN_BATCH_FIELDS(RADDQN_COUNT)
+#undef RADDQN_COUNT
+  if (n < count) return count;
+  int64_t i = 0;
+#define RADDQN_LAYOUT(f)                                        \
+  out[i++] = static_cast<int64_t>(offsetof(Batch, f));          \
+  out[i++] = static_cast<int64_t>(sizeof(Batch::f));
+  RADDQN_BATCH_FIELDS(RADDQN_LAYOUT)
+#undef RADDQN_LAYOUT
+  return count;
+}
 
 // What this build computes with (raddqn.agent.fused.build_info): floats per vector, and whether a
 // fused multiply-add is one instruction (1) or a multiply and an add (0).
