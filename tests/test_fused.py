@@ -64,8 +64,9 @@ def test_learning_fused_follows_the_reference_until_rounding_diverges():
         ref.tick()
     fus.tick()
     assert fus.tick_no == ref.tick_no == h.batch_size + 1
-    assert torch.equal(ref.obs, fus.obs) and torch.equal(ref.ARQ[..., :3], fus.ARQ[..., :3])
-    assert max(float((a - b).abs().max()) for a, b in zip(ref.P, fus.P, strict=True)) < 1e-4
+    assert torch.equal(ref.obs, fus.obs) and torch.equal(ref.slots[..., :3], fus.slots[..., :3])
+    assert max(float((a - b).abs().max())
+               for a, b in zip(ref.online_params, fus.online_params, strict=True)) < 1e-4
     for tr in (ref, fus):
         while not tr.finished:
             tr.tick()
@@ -160,7 +161,7 @@ def test_a_checkpoint_holds_every_target_value():
     tr = fused.FusedTrainer([RunSpec("case1", "vanilla", "vanilla", 4)], h)
     while tr.tick_no < 2 * h.chunk:
         tr.tick()
-    q = tr.ARQ[0, :tr.count, 3]
+    q = tr.slots[0, :tr.count, 3]
     pending = q.isnan()
     assert pending.any()  # the lazy rule really defers
     kept = q[~pending].clone()
@@ -168,10 +169,10 @@ def test_a_checkpoint_holds_every_target_value():
     after = st["ARQ"][:tr.count, 3]
     assert not after.isnan().any() and torch.equal(after[~pending], kept)
     # eager: the target network on the stored next states
-    vT = tr.mlp.views([t[:1] for t in tr.P_target])
+    vT = tr.mlp.views([t[:1] for t in tr.target_params])
     from raddqn.agent.qnet import forward
 
-    eager = forward(vT, tr.S2[:1, :tr.count], h.leaky_slope).amax(2)[0]
+    eager = forward(vT, tr.next_states[:1, :tr.count], h.leaky_slope).amax(2)[0]
     assert float((eager - after).abs().max()) < 1e-5
 
 

@@ -36,7 +36,7 @@ def test_trainer_keeps_algorithm_2_gates_current_between_episode_ends():
             continue
         F, fast_ok, slow_ok, _ = improvised_gates(
             tr.improv, tr.ep, tr.entries, tr.wins, tr.rwf, tr.rwf_new_max, tr.win_steps,
-            tr.steps_hist, tr.steps_total, tr.sf, tr.h)
+            tr.steps_hist, tr.steps_total, tr.sync_freq, tr.h)
         assert torch.equal(F, tr.sync_F) and torch.equal(fast_ok, tr.fast_ok)
         assert torch.equal(slow_ok, tr.slow_ok)
         checked += 1

@@ -327,7 +327,7 @@ class FusedTrainer(Trainer):
         b.H1, b.H2 = h.hidden
         b.NLOG = self.acc.shape[1]
         b.threads = torch.get_num_threads()
-        for i, t in enumerate(self.P):
+        for i, t in enumerate(self.online_params):
             b.psize[i] = t[0].numel()
         b.key64 = key_dtype(h.replay_size) == torch.int64
         b.noise, b.peek_release, b.max_moves = h.noise, h.peek_test == "release", h.max_moves
@@ -348,14 +348,16 @@ class FusedTrainer(Trainer):
         b.gamma, b.slope, b.lr = h.gamma, h.leaky_slope, h.lr
         b.beta1, b.beta2 = h.adam_betas
         b.adam_eps, b.sync_every, b.slowness = h.adam_eps, h.sync_every, h.slowness
-        arrays = {  # field: (tensor, dtype)
+        # field of the C Batch: (tensor, dtype); the C names are short (S, S2, ARQ: the
+        # trainer's states, next_states, slots; P, PT below: online_params, target_params)
+        arrays = {
             "nbr": (env.nbr_safe, torch.long), "open_moves": (env.open_moves, torch.bool),
             "reward_table": (env.reward_table, torch.float32), "exit": (env.exit, torch.long),
             "start": (env.start, torch.long), "base_obs": (env.base_obs, torch.float32),
             "pos": (env.pos, torch.long), "visited": (env.visited, torch.bool),
             "moves": (env.moves, torch.long), "mask": (env.mask, torch.bool),
-            "S": (self.S, torch.float32), "S2": (self.S2, torch.float32),
-            "ARQ": (self.ARQ, torch.float32), "obs": (self.obs, torch.float32),
+            "S": (self.states, torch.float32), "S2": (self.next_states, torch.float32),
+            "ARQ": (self.slots, torch.float32), "obs": (self.obs, torch.float32),
             "prev_r": (self.prev_r, torch.float32), "first": (self.first, torch.bool),
             "eps": (self.eps, torch.float64), "allowed": (self.allowed, torch.bool),
             "expl": (self.expl, torch.long), "code_buf": (self._code_buf, torch.int32),
@@ -381,7 +383,7 @@ class FusedTrainer(Trainer):
                 raise RuntimeError(f"fused step: {name} is not a contiguous CPU {dt} tensor")
             setattr(b, name, t.data_ptr())
         for i in range(6):
-            b.P[i], b.PT[i] = ptr(self.P[i]), ptr(self.P_target[i])
+            b.P[i], b.PT[i] = ptr(self.online_params[i]), ptr(self.target_params[i])
             b.m1[i], b.m2[i] = ptr(self.m[i]), ptr(self.v[i])
         if self.profile is not None:
             if self._prof is None or len(self._prof) != self.R:

@@ -90,22 +90,23 @@ class Trainer:
         # networks, Adam
         self.mlp = MLP(D, h.hidden)
         self.gens = [run_generator(s.seed, dev) for s in lane_specs]
-        self.P = self.mlp.stack([self.mlp.init(g, dev, dt) for g in self.gens])
-        self.P_target = [t.clone() for t in self.P]
-        self.G = self.mlp.zeros(R, dev, dt)
+        # each a list of the layers' weights and biases, stacked over the lanes (MLP.stack)
+        self.online_params = self.mlp.stack([self.mlp.init(g, dev, dt) for g in self.gens])
+        self.target_params = [t.clone() for t in self.online_params]  # the target network
+        self.grads = self.mlp.zeros(R, dev, dt)  # the loss's gradient of online_params
         self.m = self.mlp.zeros(R, dev, dt)
         self.v = self.mlp.zeros(R, dev, dt)
         self.adam_step = torch.zeros((), dtype=dt, device=dev)
 
         # replay memory (the fill level is the same for every lane: one move per tick)
         M = h.replay_size
-        self.S = torch.zeros(R, M, D, dtype=dt, device=dev)
-        self.S2 = torch.zeros(R, M, D, dtype=dt, device=dev)
+        self.states = torch.zeros(R, M, D, dtype=dt, device=dev)  # s of each stored transition
+        self.next_states = torch.zeros(R, M, D, dtype=dt, device=dev)  # and its s'
         # per slot (SLOT_FIELDS): action, reward, gamma (1 - done), and the cached
         # max_a' Q_target(s', a'), computed when the transition is stored and for the whole
         # memory at each target update: target values change only then, so no minibatch
         # needs a target forward.
-        self.ARQ = torch.zeros(R, M, len(SLOT_FIELDS), dtype=dt, device=dev)
+        self.slots = torch.zeros(R, M, len(SLOT_FIELDS), dtype=dt, device=dev)
         self.count = 0
         self.ptr = 0
 
@@ -118,7 +119,8 @@ class Trainer:
         # the win history of Algorithms 1 and 2 (raddqn.agent.history), one attribute per field
         self._set_history(empty_history(R, h, dev))
         self.unsynced = z()
-        self.sf = torch.full((R,), float(h.sync_every), dtype=torch.float64, device=dev)
+        # Algorithm 2's S_f per lane (compounded each move with compound_sf)
+        self.sync_freq = torch.full((R,), float(h.sync_every), dtype=torch.float64, device=dev)
         self.acc = torch.zeros(R, len(LOG_FIELDS), dtype=torch.float64, device=dev)
         self.disc = torch.ones(R, dtype=torch.float64, device=dev)
         self.logs = torch.zeros(R, h.episodes, len(LOG_FIELDS), dtype=torch.float64, device=dev)
@@ -142,8 +144,9 @@ class Trainer:
     def _bind(self) -> None:
         """Views of the flat parameter rows (valid until the rows are reallocated) and the
         state derived from the lanes' statistics."""
-        self.vP, self.vG = self.mlp.views(self.P), self.mlp.views(self.G)
-        self.vT = self.mlp.views(self.P_target)
+        self.online_views = self.mlp.views(self.online_params)  # (weight, bias) per layer
+        self.grad_views = self.mlp.views(self.grads)
+        self.target_views = self.mlp.views(self.target_params)
         self.any_improv = bool(self.improv.any())
         self.allowed = conversion_allowed(self.expl, self.ep, self.win_hist, self.h)
         self._gates()
@@ -171,7 +174,7 @@ class Trainer:
             self._flushed = 0
 
         # 1. act (Algorithm 1; its gate `allowed` changes only at episode ends)
-        q = forward(self.vP, self.obs[:, None], h.leaky_slope)[:, 0]
+        q = forward(self.online_views, self.obs[:, None], h.leaky_slope)[:, 0]
         action, atype = choose_action(q, env.mask, self.t_u[k], self.t_v[k], self.eps,
                                       self.first, self.allowed, env.peek, self.prev_r, h)
 
@@ -179,12 +182,12 @@ class Trainer:
         cell, r, won, fail = env.step(action)
         s2 = env.observe(self.t_noise[k] if h.noise else None)
         p = self.ptr
-        self.S[:, p] = self.obs
-        self.S2[:, p] = s2
-        q_next = forward(self.vT, s2[:, None], h.leaky_slope)[:, 0].amax(1)
+        self.states[:, p] = self.obs
+        self.next_states[:, p] = s2
+        q_next = forward(self.target_views, s2[:, None], h.leaky_slope)[:, 0].amax(1)
         slot = {"action": action.to(self.dtype), "reward": r, "discount": h.gamma * ~won,
                 "q_next_max": q_next}
-        self.ARQ[:, p] = torch.stack([slot[f] for f in SLOT_FIELDS], 1)
+        self.slots[:, p] = torch.stack([slot[f] for f in SLOT_FIELDS], 1)
         self.ptr = (p + 1) % h.replay_size
         self.count = min(self.count + 1, h.replay_size)
         self._code_buf[k] = cell * 4 + atype
@@ -195,13 +198,13 @@ class Trainer:
         if self.count > h.batch_size:
             idx = sample_minibatch(self.t_keys[k], self.count, h.batch_size)
             bi = rows[:, None]
-            arq = self.ARQ[bi, idx]
+            arq = self.slots[bi, idx]
             y = td_target(arq[..., SLOT["reward"]], arq[..., SLOT["discount"]],
                           arq[..., SLOT["q_next_max"]])  # eq. 1
-            loss = mse_grad(self.vP, self.vG, self.S[bi, idx], arq[..., SLOT["action"]].long(),
-                            y, h.leaky_slope)
+            loss = mse_grad(self.online_views, self.grad_views, self.states[bi, idx],
+                            arq[..., SLOT["action"]].long(), y, h.leaky_slope)
             self.adam_step += 1
-            adam_step(self.P, self.G, self.m, self.v, self.adam_step, h)
+            adam_step(self.online_params, self.grads, self.m, self.v, self.adam_step, h)
             # (a NaN or infinite loss shows in the episode's loss sum: checked at its end)
             # 4. sync (Algorithm 2), checked after every training step
             self._sync()
@@ -233,16 +236,16 @@ class Trainer:
         if self.any_improv and not self.h.compound_sf:
             self.sync_F, self.fast_ok, self.slow_ok, _ = improvised_gates(
                 self.improv, self.ep, self.entries, self.wins, self.rwf, self.rwf_new_max,
-                self.win_steps, self.steps_hist, self.steps_total, self.sf, self.h)
+                self.win_steps, self.steps_hist, self.steps_total, self.sync_freq, self.h)
 
     def _sync(self) -> None:
         h = self.h
         if self.any_improv:
             if h.compound_sf:  # S_f compounds per call: the whole rule, every move
-                regular, fast, slow, self.sf = sync_decision(
+                regular, fast, slow, self.sync_freq = sync_decision(
                     self.unsynced, self.improv, self.ep, self.entries, self.wins, self.rwf,
                     self.rwf_new_max, self.win_steps, self.steps_hist, self.steps_total,
-                    self.sf, h)
+                    self.sync_freq, h)
             else:  # the gates of the last episode end (:meth:`_gates`)
                 regular, fast, slow = sync_now(self.unsynced, self.improv, self.sync_F,
                                                self.fast_ok, self.slow_ok, h)
@@ -251,12 +254,12 @@ class Trainer:
             regular = upd = self.unsynced % h.sync_every == 0
         if bool(upd.any()):
             idx = upd.nonzero()[:, 0]
-            for t, tt in zip(self.P, self.P_target, strict=True):
+            for t, tt in zip(self.online_params, self.target_params, strict=True):
                 tt[idx] = t[idx]
             n = self.count
-            vT = self.mlp.views([t[idx] for t in self.P_target])
-            self.ARQ[idx, :n, SLOT["q_next_max"]] = forward(vT, self.S2[idx, :n],
-                                                            h.leaky_slope).amax(2)
+            synced = self.mlp.views([t[idx] for t in self.target_params])
+            self.slots[idx, :n, SLOT["q_next_max"]] = forward(synced, self.next_states[idx, :n],
+                                                              h.leaky_slope).amax(2)
             self.unsynced = torch.where(upd, 0, self.unsynced)
             self.acc[:, C["sync_regular"]] += regular.double()
             if self.any_improv:
@@ -316,7 +319,7 @@ class Trainer:
             spec = self.specs[run]
             self.results[run] = RunResult(
                 spec=spec, case=self.cases[run], logs=logs, codes=codes[:moves].astype(np.int32),
-                params=self.mlp.state_dict(self.P, lane), moves=moves,
+                params=self.mlp.state_dict(self.online_params, lane), moves=moves,
                 status="error" if bad else "complete",
                 error=(f"run {spec.name}: loss became NaN or infinite during episode {n_ep + 1}"
                        if bad else ""),
@@ -331,11 +334,15 @@ class Trainer:
             keep = sorted(keep + [ghost])
         self._select(keep)
 
-    _PARAMS = ("P", "P_target", "G", "m", "v")
-    _LANE = ("expl", "improv", "S", "S2", "ARQ",
-             "obs", "prev_r", "first", "eps", *WinHistory._fields, "unsynced", "sf", "acc",
-             "disc", "logs", "bad")
+    _PARAMS = ("online_params", "target_params", "grads", "m", "v")
+    _LANE = ("expl", "improv", "states", "next_states", "slots",
+             "obs", "prev_r", "first", "eps", *WinHistory._fields, "unsynced", "sync_freq",
+             "acc", "disc", "logs", "bad")
     _ENV = ("pos", "visited", "moves", "mask")
+    #: the names of attributes in a checkpoint where they differ: those they had before they
+    #: were renamed, so that a checkpoint written before resumes
+    _SAVED_AS = {"online_params": "P", "target_params": "P_target", "grads": "G", "states": "S",
+                 "next_states": "S2", "slots": "ARQ", "sync_freq": "sf"}
 
     def _select(self, keep: list[int]) -> None:
         idx = torch.tensor(keep, device=self.device)
@@ -362,8 +369,10 @@ class Trainer:
         """Everything run ``lane`` needs to resume, as tensors (``weights_only`` loadable).
         Taken between chunks, when the run's random streams hold nothing unused."""
         assert self.at_chunk_boundary()
-        st = {n: getattr(self, n)[lane].cpu().clone() for n in self._LANE}
-        st.update({n: [t[lane].cpu().clone() for t in getattr(self, n)] for n in self._PARAMS})
+        key = lambda n: self._SAVED_AS.get(n, n)  # noqa: E731
+        st = {key(n): getattr(self, n)[lane].cpu().clone() for n in self._LANE}
+        st.update({key(n): [t[lane].cpu().clone() for t in getattr(self, n)]
+                   for n in self._PARAMS})
         st.update({f"env_{n}": getattr(self.env, n)[lane].cpu().clone() for n in self._ENV})
         st["generator"] = self.gens[lane].get_state()
         codes = self._codes[lane]
@@ -381,10 +390,12 @@ class Trainer:
         if len(ticks) != 1:
             raise ValueError("lanes resumed together must come from the same tick")
         self.tick_no, self.count, self.ptr = next(iter(ticks))
+        key = lambda n: self._SAVED_AS.get(n, n)  # noqa: E731
         for n in self._LANE:
-            setattr(self, n, torch.stack([st[n] for st in states]).to(self.device))
+            setattr(self, n, torch.stack([st[key(n)] for st in states]).to(self.device))
         for n in self._PARAMS:
-            setattr(self, n, [t.to(self.device) for t in self.mlp.stack([st[n] for st in states])])
+            setattr(self, n, [t.to(self.device)
+                              for t in self.mlp.stack([st[key(n)] for st in states])])
         for n in self._ENV:
             setattr(self.env, n, torch.stack([st[f"env_{n}"] for st in states]).to(self.device))
         for g, st in zip(self.gens, states, strict=True):
