@@ -67,64 +67,106 @@ def train_runs(
     step = resolve_step(step, h, device)
     trainer_class = FusedTrainer if step == "fused" else Trainer
     ident = [_identity(s, c, h, step) for s, c in zip(specs, cases, strict=True)]
-    states: list[dict | None] = [None] * len(specs)
+    states = _resumable(out_dirs, ident)
+    out: dict[int, RunResult] = {}
+    for members in _batches(states, cases):
+        t0 = time.perf_counter()  # the batch's wall time counts its trainer's set-up
+        tr = trainer_class([RunSpec(cases[i], specs[i].exploration, specs[i].sync, specs[i].seed)
+                            for i in members], h, device=device)
+        if states[members[0]] is not None:
+            tr.load_lane_states([states[i] for i in members])
+        job = _Batch(tr, members, specs, h, step, ident, out_dirs, meta, t0)
+        job.train(checkpoint_every, note_every, progress)
+        for run, i in enumerate(members):
+            out[i] = tr.results[run]
+    return [out[i] for i in range(len(specs))]
+
+
+def _resumable(out_dirs: Sequence | None, ident: list[str]) -> list[dict | None]:
+    """Each run's checkpoint where its directory holds one of the same identity, else None."""
+    states: list[dict | None] = [None] * len(ident)
     if out_dirs is not None:
         for i, d in enumerate(out_dirs):
             st = rio.load_checkpoint(d)
             if st is not None and st.get("identity") == ident[i]:
                 states[i] = st
-    # one trainer per floor shape (its tensors have one input size) and resume tick; a run's
-    # numbers do not depend on its batch, so the split changes none of them, and with the
-    # fused step a batch costs the sum of its runs' moves whatever their mix
+    return states
+
+
+def _batches(states: list[dict | None], cases: list[Case]) -> list[list[int]]:
+    """The runs (indices) of each batch: one trainer per floor shape (its tensors have one
+    input size) and resume tick; a run's numbers do not depend on its batch, so the split
+    changes none of them, and with the fused step a batch costs the sum of its runs' moves
+    whatever their mix."""
     groups: dict[tuple[int, int, int], list[int]] = {}
     for i, st in enumerate(states):
         key = (-1 if st is None else int(st["scalars"][0]), cases[i].grid_size,
                cases[i].n_sources)
         groups.setdefault(key, []).append(i)
+    return [members for _key, members in sorted(groups.items())]
 
-    out: dict[int, RunResult] = {}
-    for _key, members in sorted(groups.items()):
-        t0 = time.perf_counter()
-        tr = trainer_class([RunSpec(cases[i], specs[i].exploration, specs[i].sync, specs[i].seed)
-                      for i in members], h, device=device)
-        if states[members[0]] is not None:
-            tr.load_lane_states([states[i] for i in members])
+
+class _Batch:
+    """One batch's training loop: ticks, progress notes, checkpoints and each run's files."""
+
+    def __init__(self, tr: Trainer, members: list[int], specs: list[RunSpec], h: Hyper,
+                 step: str, ident: list[str], out_dirs: Sequence | None, meta: dict | None,
+                 t0: float):
+        self.tr, self.members, self.specs, self.h, self.step = tr, members, specs, h, step
+        self.ident, self.out_dirs, self.meta, self.t0 = ident, out_dirs, meta, t0
+        self.written: set[int] = set()
+
+    def train(self, checkpoint_every: int, note_every: float,
+              progress: Callable[[Trainer], None] | None) -> None:
+        tr, out_dirs = self.tr, self.out_dirs
         next_ck = checkpoint_every * (int(tr.ep[tr.real].min()) // checkpoint_every + 1)
-        written: set[int] = set()
         noted = time.perf_counter()
         while not tr.finished:
             if out_dirs is not None and time.perf_counter() - noted >= note_every:
                 noted = time.perf_counter()
-                for lane, run in enumerate(tr.lane_run):
-                    if run >= 0 and run not in tr.results:
-                        rio.write_progress(out_dirs[members[run]], int(tr.ep[lane]))
+                self._note_progress()
             if (out_dirs is not None and tr.at_chunk_boundary() and tr.R
                     and int(tr.ep[tr.real].min()) >= next_ck):
-                for lane, run in enumerate(tr.lane_run):
-                    if run >= 0:
-                        st = tr.lane_state(lane)
-                        st["identity"] = ident[members[run]]
-                        rio.save_checkpoint(out_dirs[members[run]], st)
+                self._checkpoint()
                 next_ck += checkpoint_every
             before = tr.tick_no
             tr.tick()  # one tick (reference) or the rest of a chunk (fused)
-            for run, res in tr.results.items():
-                if run not in written:
-                    written.add(run)
-                    res.spec = specs[members[run]]
-                    if out_dirs is not None:
-                        info = {"device": str(tr.device), "step": step,
-                                "threads": torch.get_num_threads(),
-                                "machine": machine_fingerprint(torch.get_num_threads(), step),
-                                "batch_runs": len(members),
-                                "wall_time_s": time.perf_counter() - t0, **(meta or {})}
-                        greedy = (greedy_summary(res.params, res.case, h, seed=res.spec.seed)
-                                  if res.status == "complete" else None)
-                        rio.write_run(res, h, out_dirs[members[run]], info, greedy)
+            self._write_finished()
             if progress is not None and tr.tick_no // 256 > before // 256:
                 progress(tr)
         if progress is not None:  # the batch's last state too (a progress bar ends full)
             progress(tr)
-        for run, i in enumerate(members):
-            out[i] = tr.results[run]
-    return [out[i] for i in range(len(specs))]
+
+    def _note_progress(self) -> None:
+        """Each unfinished run's episode count into its progress.json."""
+        tr = self.tr
+        for lane, run in enumerate(tr.lane_run):
+            if run >= 0 and run not in tr.results:
+                rio.write_progress(self.out_dirs[self.members[run]], int(tr.ep[lane]))
+
+    def _checkpoint(self) -> None:
+        """Every live run's checkpoint, with the identity it resumes only under."""
+        tr = self.tr
+        for lane, run in enumerate(tr.lane_run):
+            if run >= 0:
+                st = tr.lane_state(lane)
+                st["identity"] = self.ident[self.members[run]]
+                rio.save_checkpoint(self.out_dirs[self.members[run]], st)
+
+    def _write_finished(self) -> None:
+        """Name the runs that finished since the last call and write their files."""
+        tr, h, step = self.tr, self.h, self.step
+        for run, res in tr.results.items():
+            if run in self.written:
+                continue
+            self.written.add(run)
+            res.spec = self.specs[self.members[run]]
+            if self.out_dirs is not None:
+                info = {"device": str(tr.device), "step": step,
+                        "threads": torch.get_num_threads(),
+                        "machine": machine_fingerprint(torch.get_num_threads(), step),
+                        "batch_runs": len(self.members),
+                        "wall_time_s": time.perf_counter() - self.t0, **(self.meta or {})}
+                greedy = (greedy_summary(res.params, res.case, h, seed=res.spec.seed)
+                          if res.status == "complete" else None)
+                rio.write_run(res, h, self.out_dirs[self.members[run]], info, greedy)

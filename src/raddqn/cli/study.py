@@ -412,50 +412,80 @@ def cmd_regreedy(args) -> int:
 
 
 def add_study_commands(sub) -> None:
-    def dnc_flags(p):
-        p.add_argument("--dnc-last", type=positive_int, default=DNC_LAST_EPISODES, metavar="N",
-                       help="DNC test: win rate over a run's last N episodes (default "
-                       f"{DNC_LAST_EPISODES})")
-        p.add_argument("--dnc-win", type=probability, default=DNC_MIN_WIN_RATE, metavar="RATE",
-                       help=f"DNC test: ... below RATE (default {DNC_MIN_WIN_RATE})")
+    """Add the study's commands to the sub-command parsers ``sub``, in this order."""
+    _add_summarize(sub)
+    _add_concat(sub)
+    _add_table2(sub)
+    _add_compare(sub)
+    _add_coverage(sub)
+    _add_check(sub)
+    _add_check_power(sub)
+    _add_figure(sub)
+    _add_bundle(sub)
+    _add_fidelity(sub)
+    _add_progress(sub)
+    _add_regreedy(sub)
+    _add_paper_check(sub)
 
-    def interval_flags(p):
-        p.add_argument("--interval", choices=INTERVAL_METHODS, default=INTERVAL_METHOD,
-                       help="confidence interval of a Table II cell's mean over seeds (the mean "
-                       "reward per step): t (Student's), percentile, bca (scipy.stats.bootstrap) "
-                       f"or bootstrap-t (default {INTERVAL_METHOD}; each default chosen by "
-                       "measured coverage: raddqn coverage)")
-        p.add_argument("--greedy-interval", choices=INTERVAL_METHODS, default=GREEDY_METHOD,
-                       help="the same for Table II greedy's cells (the greedy path's discounted "
-                       f"return; default {GREEDY_METHOD})")
-        p.add_argument("--confidence", type=probability, default=CONFIDENCE,
-                       help=f"level of every interval (default {CONFIDENCE})")
-        p.add_argument("--resamples", type=positive_int, default=BOOTSTRAP_RESAMPLES,
-                       help="resamples of a bootstrap interval (not t; default "
-                       f"{BOOTSTRAP_RESAMPLES})")
-        p.add_argument("--seed", type=nonnegative_int, default=BOOTSTRAP_SEED,
-                       help=f"seed of those resamples (default {BOOTSTRAP_SEED})")
 
-    def window_flag(p):
-        p.add_argument("--window", type=positive_int, default=WINDOW,
-                       help=f"moving-average window in episodes (default {WINDOW})")
+def _dnc_flags(p) -> None:
+    """The DNC test's flags: its last episodes and its win rate."""
+    p.add_argument("--dnc-last", type=positive_int, default=DNC_LAST_EPISODES, metavar="N",
+                   help="DNC test: win rate over a run's last N episodes (default "
+                   f"{DNC_LAST_EPISODES})")
+    p.add_argument("--dnc-win", type=probability, default=DNC_MIN_WIN_RATE, metavar="RATE",
+                   help=f"DNC test: ... below RATE (default {DNC_MIN_WIN_RATE})")
 
+
+def _interval_flags(p) -> None:
+    """The intervals' flags: method, greedy method, level, resamples and their seed."""
+    p.add_argument("--interval", choices=INTERVAL_METHODS, default=INTERVAL_METHOD,
+                   help="confidence interval of a Table II cell's mean over seeds (the mean "
+                   "reward per step): t (Student's), percentile, bca (scipy.stats.bootstrap) "
+                   f"or bootstrap-t (default {INTERVAL_METHOD}; each default chosen by "
+                   "measured coverage: raddqn coverage)")
+    p.add_argument("--greedy-interval", choices=INTERVAL_METHODS, default=GREEDY_METHOD,
+                   help="the same for Table II greedy's cells (the greedy path's discounted "
+                   f"return; default {GREEDY_METHOD})")
+    p.add_argument("--confidence", type=probability, default=CONFIDENCE,
+                   help=f"level of every interval (default {CONFIDENCE})")
+    p.add_argument("--resamples", type=positive_int, default=BOOTSTRAP_RESAMPLES,
+                   help="resamples of a bootstrap interval (not t; default "
+                   f"{BOOTSTRAP_RESAMPLES})")
+    p.add_argument("--seed", type=nonnegative_int, default=BOOTSTRAP_SEED,
+                   help=f"seed of those resamples (default {BOOTSTRAP_SEED})")
+
+
+def _window_flag(p) -> None:
+    """The moving-average window."""
+    p.add_argument("--window", type=positive_int, default=WINDOW,
+                   help=f"moving-average window in episodes (default {WINDOW})")
+
+
+def _add_summarize(sub) -> None:
+    """``raddqn summarize``: one case's run summary."""
     p = sub.add_parser("summarize", help="tidy tables of one case's finished runs")
     p.add_argument("--run-dir", nargs="+", required=True, metavar="DIR")
     p.add_argument("--ground-truth", required=True, metavar="JSON",
                    help="the case's `raddqn ground-truth --json` output")
-    window_flag(p)
-    dnc_flags(p)
+    _window_flag(p)
+    _dnc_flags(p)
     p.add_argument("--out", required=True, metavar="DIR",
                    help="writes DIR/runs.csv and DIR/episodes.csv.gz")
     add_cases_flag(p)
     p.set_defaults(func=cmd_summarize)
 
+
+def _add_concat(sub) -> None:
+    """``raddqn concat``: concatenated tables."""
     p = sub.add_parser("concat", help="concatenate CSV tables (plain or .gz)")
     p.add_argument("--out", required=True)
     p.add_argument("inputs", nargs="+")
     p.set_defaults(func=cmd_concat)
 
+
+def _add_table2(sub) -> None:
+    """``raddqn table2``: Table II."""
     p = sub.add_parser("table2", help="Table II (CSV, Markdown, LaTeX) from the run summary")
     p.add_argument("--runs", nargs="+", required=True, metavar="CSV",
                    help="the summary's runs.csv (several are concatenated)")
@@ -463,10 +493,13 @@ def add_study_commands(sub) -> None:
                    help=f"table rows (default {' '.join(TABLE2_CASES)})")
     p.add_argument("--out-prefix", default="results/table2",
                    help="writes PREFIX.{csv,md,tex} and PREFIX_greedy.{csv,md,tex}")
-    interval_flags(p)
-    dnc_flags(p)
+    _interval_flags(p)
+    _dnc_flags(p)
     p.set_defaults(func=cmd_table2)
 
+
+def _add_compare(sub) -> None:
+    """``raddqn compare``: the paper comparison."""
     p = sub.add_parser("compare", help="the paper against the reproduction (Markdown)")
     p.add_argument("--runs", required=True, metavar="CSV")
     p.add_argument("--table", required=True, metavar="CSV", help="our table2.csv")
@@ -475,8 +508,8 @@ def add_study_commands(sub) -> None:
     p.add_argument("--ground-truth", nargs="+", required=True, metavar="JSON")
     p.add_argument("--episodes", metavar="CSV",
                    help="the summary's episodes.csv.gz (for the convergence-speed claim)")
-    window_flag(p)
-    interval_flags(p)
+    _window_flag(p)
+    _interval_flags(p)
     p.add_argument("--effect-interval", choices=INTERVAL_METHODS, default=EFFECT_METHOD,
                    help="confidence interval of the early-rise effect (improvised minus vanilla "
                    "sync over six cells): t (Welch's), percentile, bca or bootstrap-t (default "
@@ -494,6 +527,9 @@ def add_study_commands(sub) -> None:
     add_cases_flag(p)
     p.set_defaults(func=cmd_compare)
 
+
+def _add_coverage(sub) -> None:
+    """``raddqn coverage``: the intervals' measured coverage."""
     p = sub.add_parser("coverage", help="how often each interval method covers the truth with "
                        "the study's seeds, by simulation from the bundle's runs (a few minutes)",
                        description="Draw --seeds seeds many times from populations built from "
@@ -523,6 +559,9 @@ def add_study_commands(sub) -> None:
     p.add_argument("--csv", metavar="CSV", help="also write every number here")
     p.set_defaults(func=cmd_coverage)
 
+
+def _add_check(sub) -> None:
+    """``raddqn check``: the CI check."""
     p = sub.add_parser("check", help="the CI check: the quick grid's numbers against the "
                        "committed references, exactly on a known machine, else statistically "
                        "(exit 1 on drift)",
@@ -545,6 +584,9 @@ def add_study_commands(sub) -> None:
     p.add_argument("--out", metavar="FILE", help="also write the table here when all pass")
     p.set_defaults(func=cmd_check)
 
+
+def _add_check_power(sub) -> None:
+    """``raddqn check-power``: the CI check's references and power."""
     p = sub.add_parser("check-power", help="train the quick grid's references and perturbation "
                        "panel, write the check's references and its power table",
                        description="Train (or reuse from --work) the quick grid on the check's "
@@ -564,6 +606,9 @@ def add_study_commands(sub) -> None:
                    help="the quick grid's definition")
     p.set_defaults(func=cmd_check_power)
 
+
+def _add_figure(sub) -> None:
+    """``raddqn figure``: one paper figure."""
     p = sub.add_parser("figure", help="draw one paper figure from the workflow's outputs")
     p.add_argument("name", help="figure name, e.g. fig3_two_sources (see raddqn.study.figures)")
     p.add_argument("--results", default="results",
@@ -572,13 +617,16 @@ def add_study_commands(sub) -> None:
     p.add_argument("--data", metavar="CSV",
                    help="also write the figure's source data here: every plotted value, one "
                    "tidy table (.csv, or .csv.gz; see raddqn.study.figure_data)")
-    window_flag(p)
+    _window_flag(p)
     p.add_argument("--variant", default=FIGURE_VARIANT,
                    help="the variant single-variant figures show: best (each case's best "
                    f"non-DNC variant of Table II) or EXPLORATION-SYNC (default {FIGURE_VARIANT})")
     add_cases_flag(p)
     p.set_defaults(func=cmd_figure)
 
+
+def _add_bundle(sub) -> None:
+    """``raddqn bundle``: the published bundle."""
     p = sub.add_parser("bundle", help="copy a trained study's results into the published "
                        "bundle (paper_figures/data) with a manifest, or verify one",
                        description="Copy what the figures, Table II, the paper comparison and "
@@ -601,6 +649,9 @@ def add_study_commands(sub) -> None:
                    "that differs)")
     p.set_defaults(func=cmd_bundle)
 
+
+def _add_fidelity(sub) -> None:
+    """``raddqn fidelity``: the fidelity table."""
     p = sub.add_parser("fidelity", help="the fidelity table (paper, release, ours, option) as "
                        "Markdown (docs/fidelity.md) or CSV (the workflow report)")
     p.add_argument("--table", metavar="CSV", default=None,
@@ -609,18 +660,27 @@ def add_study_commands(sub) -> None:
     p.add_argument("--out", metavar="FILE", help="write here (atomically) instead of stdout")
     p.set_defaults(func=cmd_fidelity)
 
+
+def _add_progress(sub) -> None:
+    """``raddqn progress``: a training study's progress."""
     p = sub.add_parser("progress", help="where a training study stands: runs complete, "
                        "running (episodes reached at the last checkpoint), errors")
     p.add_argument("--runs", default="results/runs", metavar="DIR",
                    help="the run directories' root (default results/runs)")
     p.set_defaults(func=cmd_progress)
 
+
+def _add_regreedy(sub) -> None:
+    """``raddqn regreedy``: greedy paths rewritten."""
     p = sub.add_parser("regreedy", help="rewrite finished runs' greedy.json from their saved "
                        "network (model.pt), with the current greedy-walk rule")
     p.add_argument("run_dir", nargs="+", metavar="RUN_DIR")
     p.add_argument("--quiet", action="store_true", help="only the closing line")
     p.set_defaults(func=cmd_regreedy)
 
+
+def _add_paper_check(sub) -> None:
+    """``raddqn paper-check``: our Table II against the paper's."""
     p = sub.add_parser("paper-check", help="our Table II against the paper's, cell by cell")
     p.add_argument("--table", required=True, metavar="CSV", help="our table2.csv")
     p.add_argument("--paper", default=str(data_file("paper", "table2.csv")), metavar="CSV",

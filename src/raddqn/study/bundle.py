@@ -103,7 +103,28 @@ def make_bundle(results, out, cases, *, commit=None, machine=None, wall_time_s=N
     results, out = Path(results), Path(out)
     if not cases:
         raise BundleError("bundle: no cases given")
-    plan, metas = [], []  # (source, destination relative to out, how); run.json contents
+    plan, metas = _plan(results, cases)
+    tmp = out.with_name(f".{out.name}.tmp")  # written whole, then renamed onto out
+    files = _copy(plan, tmp, progress)
+    provenance = {"commit": commit, "machine": machine, "wall_time_s": wall_time_s,
+                  "command": command}
+    manifest = _manifest(metas, cases, files, **provenance)
+    (tmp / MANIFEST).write_text(json.dumps(manifest, indent=1) + "\n", encoding="utf-8")
+    (tmp / README).write_text(readme(manifest), encoding="utf-8")
+    old = out.with_name(f".{out.name}.old")
+    shutil.rmtree(old, ignore_errors=True)
+    if out.exists():
+        out.rename(old)
+    tmp.rename(out)
+    shutil.rmtree(old, ignore_errors=True)
+    return manifest
+
+
+def _plan(results: Path, cases) -> tuple[list[tuple[Path, str, str]], list[dict]]:
+    """What the bundle holds: (source, destination relative to the bundle, how: "copy" or
+    "xz") per file, and every run's run.json; a BundleError for a missing file or a run that
+    is not complete."""
+    plan, metas = [], []
     for c in cases:
         runs = _runs_of(results, c)
         gz = results / "summary" / c / "episodes.csv.gz"
@@ -125,7 +146,12 @@ def make_bundle(results, out, cases, *, commit=None, machine=None, wall_time_s=N
     for src, _, _ in plan:
         if not src.exists():
             raise BundleError(f"{src}: no such file")
-    tmp = out.with_name(f".{out.name}.tmp")  # written whole, then renamed onto out
+    return plan, metas
+
+
+def _copy(plan, tmp: Path, progress=None) -> list[dict]:
+    """Copy (or recompress) the plan's files into ``tmp`` (emptied first; removed again if
+    anything fails); returns the manifest's entry of each."""
     shutil.rmtree(tmp, ignore_errors=True)
     files = []
     try:
@@ -143,8 +169,14 @@ def make_bundle(results, out, cases, *, commit=None, machine=None, wall_time_s=N
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+    return files
+
+
+def _manifest(metas: list[dict], cases, files: list[dict], *, commit, machine, wall_time_s,
+              command) -> dict:
+    """The manifest: the files and the provenance of the runs (``metas``, their run.json)."""
     versions = [m.get("versions") or {} for m in metas]
-    manifest = {
+    return {
         "what": "the results the figures, Table II, the paper comparison and the report read, "
                 "from one training of the study",
         "provenance": {
@@ -165,15 +197,6 @@ def make_bundle(results, out, cases, *, commit=None, machine=None, wall_time_s=N
         },
         "files": files,
     }
-    (tmp / MANIFEST).write_text(json.dumps(manifest, indent=1) + "\n", encoding="utf-8")
-    (tmp / README).write_text(readme(manifest), encoding="utf-8")
-    old = out.with_name(f".{out.name}.old")
-    shutil.rmtree(old, ignore_errors=True)
-    if out.exists():
-        out.rename(old)
-    tmp.rename(out)
-    shutil.rmtree(old, ignore_errors=True)
-    return manifest
 
 
 def readme(manifest: dict) -> str:

@@ -737,73 +737,17 @@ def paper_comparison(runs: pd.DataFrame, t: pd.DataFrame, paper: pd.DataFrame, g
     claims' verdicts come with their stability over ``stability_resamples`` resamples of the
     seeds (:func:`judged_claims`)."""
     screened = [c for c in t["case"].unique() if c in set(screened)]
-    L = ["# RadDQN: the paper against this reproduction", "",
-         "Table II metric: mean over training episodes of the reward per step (see "
-         "`table2.md`, beside this file); ours is the mean over seeds with its "
-         f"{confidence:.0%} {INTERVAL_NAMES[method]} interval. Two of our cells differ only when their "
-         "intervals do not overlap (otherwise they tie); a DNC cell is neither a win nor a "
-         "loss.", ""]
-    if screened:
-        names = ", ".join(_case(c) for c in screened)
-        L += [f"**Chosen to agree.** The layouts of {names} are not in the paper's text; ours "
-              "were chosen among layouts that fit its description by a training screen for "
-              "agreeing with its Table II. Agreement in these cases shows that the trainer can "
-              "produce the paper's behaviour on such a layout; it is not independent evidence "
-              "for the paper's claims.", ""]
+    L = _intro(confidence, method, screened)
     L += ["## Table II, case by case", ""]
     summary = []
     for case in t["case"].unique():
-        p = paper[paper["case"] == case]
-        if not len(p):
+        if not len(paper[paper["case"] == case]):
             continue
-        L += [f"### {_case(case)}" + (" (layout chosen by a training screen)"
-                                      if case in screened else ""), "",
-              "| variant | paper | ours | paper in our CI | DNC paper | DNC ours | same sign |",
-              "|---|---|---|---|---|---|---|"]
-        pv, ov, signs, dnc_agree, inside, n_num = [], [], 0, 0, 0, 0
-        for v in VARIANTS:
-            r = _cell(t, case, v)
-            q = p[(p["exploration"] == v[0]) & (p["sync"] == v[1])].iloc[0]
-            same = (not q["paper_dnc"] and not math.isnan(r["mean"])
-                    and np.sign(q["paper"]) == np.sign(r["mean"]))
-            signs += bool(same)
-            dnc_agree += bool(q["paper_dnc"]) == bool(r["dnc"])
-            pin = paper_in_ci(q, r)
-            inside += bool(pin)
-            n_num += pin is not None
-            pv.append(-math.inf if q["paper_dnc"] else q["paper"])
-            ov.append(-math.inf if r["dnc"] else r["mean"])
-            L.append(f"| {_label(v)} | {q['value']} | {fmt(r['mean'])} "
-                     f"[{fmt(r['ci_low'])}, {fmt(r['ci_high'])}] | "
-                     f"{'n/a' if pin is None else ('yes' if pin else 'no')} | "
-                     f"{'yes' if q['paper_dnc'] else 'no'} | {'yes' if r['dnc'] else 'no'} | "
-                     f"{'yes' if same else ('n/a' if q['paper_dnc'] else 'no')} |")
-        big = 1e9
-        tau = kendall_tau([x if x > -math.inf else -big for x in pv],
-                          [x if x > -math.inf else -big for x in ov])
-        # the paper prints no intervals: its best are its equal largest values
-        best_p = [v for v, x in zip(VARIANTS, pv, strict=True) if x == max(pv) > -math.inf]
-        best_o = best_variants(t[t["case"] == case])
-        agree = bool(set(best_p) & set(best_o))
-        n_paper = int(sum(x > -math.inf for x in pv))
-        tied = " (tied: intervals overlap)" if len(best_o) > 1 else ""
-        L += ["", f"Paper inside our {confidence:.0%} interval in {inside} of {n_num} numeric "
-              f"cells; same sign in {signs} of {n_paper}; Kendall tau of the rankings (DNC "
-              f"ranked last) {fmt(tau)}; best variant: paper "
-              f"{', '.join(map(_label, best_p)) or 'none (all DNC)'}, ours "
-              f"{', '.join(map(_label, best_o)) or 'none (all DNC)'}{tied} "
-              f"({'agree' if agree else 'differ'}); DNC agrees in {dnc_agree} of 6.", ""]
-        summary.append((case, inside, n_num, signs, n_paper, tau, agree, dnc_agree))
+        lines, row = _table2_case(case, t, paper, confidence, screened)
+        L += lines
+        summary.append(row)
     if summary:
-        L += ["### Summary", "",
-              "| case | paper in our CI | same sign | Kendall tau | best agrees | DNC agrees |",
-              "|---|---|---|---|---|---|"]
-        L += [f"| {_case(c)}{' (screened)' if c in screened else ''} | {i}/{m} | {s}/{n} | "
-              f"{fmt(tau)} | {'yes' if b else 'no'} | {d}/6 |"
-              for c, i, m, s, n, tau, b, d in summary]
-        tot_i, tot_m = sum(x[1] for x in summary), sum(x[2] for x in summary)
-        L += ["", f"The paper's value lies inside our interval in {tot_i} of {tot_m} numeric "
-              "cells; in the others it lies outside, however close the numbers look.", ""]
+        L += _table2_summary(summary, screened)
     vs = [v for v in ("v1", "v2", "v3") if v in set(runs["case"])]
     if vs:
         L += ["## V1-V3 (the paper prints no Table II row)", "",
@@ -819,15 +763,99 @@ def paper_comparison(runs: pd.DataFrame, t: pd.DataFrame, paper: pd.DataFrame, g
     L += [f"| {r['claim']} | **{r['shown']}** | {_stability_words(r, stability_resamples)} | "
           + (f"on all seeds: {r['verdict']}; " if r["shown"] != r["verdict"] else "")
           + f"{r['evidence']} |" for r in judged]
-    L += ["", "## Ground truths: Dijkstra against the certified optimum of the agent's objective",
-          "", "The agent maximises its discounted return (gamma 0.9); the paper's ground truth "
-          "minimises exposure. Both are paths that reach E. Trained greedy: the variant whose "
-          "greedy paths that reach E have the highest mean discounted return (with how many of "
-          "its seeds reach E). Position: where that mean lies between the Dijkstra path (0) and "
-          "the optimum (1).", "",
-          "| case | Dijkstra steps | Dijkstra exposure | Dijkstra disc. return | optimum steps | "
-          "optimum disc. return | certified | trained greedy (best variant) | position |",
-          "|---|---|---|---|---|---|---|---|---|"]
+    L += _ground_truths(runs, gts)
+    return "\n".join(L) + "\n"
+
+
+def _intro(confidence: float, method: str, screened: list) -> list[str]:
+    """The comparison's opening: what Table II's metric is, and which cases were screened."""
+    L = ["# RadDQN: the paper against this reproduction", "",
+         "Table II metric: mean over training episodes of the reward per step (see "
+         "`table2.md`, beside this file); ours is the mean over seeds with its "
+         f"{confidence:.0%} {INTERVAL_NAMES[method]} interval. Two of our cells differ only when their "
+         "intervals do not overlap (otherwise they tie); a DNC cell is neither a win nor a "
+         "loss.", ""]
+    if screened:
+        names = ", ".join(_case(c) for c in screened)
+        L += [f"**Chosen to agree.** The layouts of {names} are not in the paper's text; ours "
+              "were chosen among layouts that fit its description by a training screen for "
+              "agreeing with its Table II. Agreement in these cases shows that the trainer can "
+              "produce the paper's behaviour on such a layout; it is not independent evidence "
+              "for the paper's claims.", ""]
+    return L
+
+
+def _table2_case(case, t: pd.DataFrame, paper: pd.DataFrame, confidence: float,
+                 screened: list) -> tuple[list[str], tuple]:
+    """One case's Table II against the paper's: its lines, and its row of the summary
+    (case, inside, numeric cells, same sign, paper's numeric cells, tau, best agrees, DNC
+    agrees)."""
+    p = paper[paper["case"] == case]
+    L = [f"### {_case(case)}" + (" (layout chosen by a training screen)"
+                                 if case in screened else ""), "",
+         "| variant | paper | ours | paper in our CI | DNC paper | DNC ours | same sign |",
+         "|---|---|---|---|---|---|---|"]
+    pv, ov, signs, dnc_agree, inside, n_num = [], [], 0, 0, 0, 0
+    for v in VARIANTS:
+        r = _cell(t, case, v)
+        q = p[(p["exploration"] == v[0]) & (p["sync"] == v[1])].iloc[0]
+        same = (not q["paper_dnc"] and not math.isnan(r["mean"])
+                and np.sign(q["paper"]) == np.sign(r["mean"]))
+        signs += bool(same)
+        dnc_agree += bool(q["paper_dnc"]) == bool(r["dnc"])
+        pin = paper_in_ci(q, r)
+        inside += bool(pin)
+        n_num += pin is not None
+        pv.append(-math.inf if q["paper_dnc"] else q["paper"])
+        ov.append(-math.inf if r["dnc"] else r["mean"])
+        L.append(f"| {_label(v)} | {q['value']} | {fmt(r['mean'])} "
+                 f"[{fmt(r['ci_low'])}, {fmt(r['ci_high'])}] | "
+                 f"{'n/a' if pin is None else ('yes' if pin else 'no')} | "
+                 f"{'yes' if q['paper_dnc'] else 'no'} | {'yes' if r['dnc'] else 'no'} | "
+                 f"{'yes' if same else ('n/a' if q['paper_dnc'] else 'no')} |")
+    big = 1e9
+    tau = kendall_tau([x if x > -math.inf else -big for x in pv],
+                      [x if x > -math.inf else -big for x in ov])
+    # the paper prints no intervals: its best are its equal largest values
+    best_p = [v for v, x in zip(VARIANTS, pv, strict=True) if x == max(pv) > -math.inf]
+    best_o = best_variants(t[t["case"] == case])
+    agree = bool(set(best_p) & set(best_o))
+    n_paper = int(sum(x > -math.inf for x in pv))
+    tied = " (tied: intervals overlap)" if len(best_o) > 1 else ""
+    L += ["", f"Paper inside our {confidence:.0%} interval in {inside} of {n_num} numeric "
+          f"cells; same sign in {signs} of {n_paper}; Kendall tau of the rankings (DNC "
+          f"ranked last) {fmt(tau)}; best variant: paper "
+          f"{', '.join(map(_label, best_p)) or 'none (all DNC)'}, ours "
+          f"{', '.join(map(_label, best_o)) or 'none (all DNC)'}{tied} "
+          f"({'agree' if agree else 'differ'}); DNC agrees in {dnc_agree} of 6.", ""]
+    return L, (case, inside, n_num, signs, n_paper, tau, agree, dnc_agree)
+
+
+def _table2_summary(summary: list[tuple], screened: list) -> list[str]:
+    """The summary over cases of :func:`_table2_case`'s rows."""
+    L = ["### Summary", "",
+         "| case | paper in our CI | same sign | Kendall tau | best agrees | DNC agrees |",
+         "|---|---|---|---|---|---|"]
+    L += [f"| {_case(c)}{' (screened)' if c in screened else ''} | {i}/{m} | {s}/{n} | "
+          f"{fmt(tau)} | {'yes' if b else 'no'} | {d}/6 |"
+          for c, i, m, s, n, tau, b, d in summary]
+    tot_i, tot_m = sum(x[1] for x in summary), sum(x[2] for x in summary)
+    L += ["", f"The paper's value lies inside our interval in {tot_i} of {tot_m} numeric "
+          "cells; in the others it lies outside, however close the numbers look.", ""]
+    return L
+
+
+def _ground_truths(runs: pd.DataFrame, gts: dict) -> list[str]:
+    """Dijkstra against the certified optimum, and where the best trained greedy path lies."""
+    L = ["", "## Ground truths: Dijkstra against the certified optimum of the agent's objective",
+         "", "The agent maximises its discounted return (gamma 0.9); the paper's ground truth "
+         "minimises exposure. Both are paths that reach E. Trained greedy: the variant whose "
+         "greedy paths that reach E have the highest mean discounted return (with how many of "
+         "its seeds reach E). Position: where that mean lies between the Dijkstra path (0) and "
+         "the optimum (1).", "",
+         "| case | Dijkstra steps | Dijkstra exposure | Dijkstra disc. return | optimum steps | "
+         "optimum disc. return | certified | trained greedy (best variant) | position |",
+         "|---|---|---|---|---|---|---|---|---|"]
     for case in sorted(gts, key=lambda c: list(CASE_LABELS).index(c) if c in CASE_LABELS else 99):
         g = gts[case]
         dj, op = g["dijkstra"], g["optimum"]
@@ -849,7 +877,7 @@ def paper_comparison(runs: pd.DataFrame, t: pd.DataFrame, paper: pd.DataFrame, g
                  f"{fmt(dj['discounted_return'], 3)} | {op['steps']} | "
                  f"{fmt(op['discounted_return'], 3)} | {'yes' if op['certified'] else 'no'} | "
                  f"{trained} | {pos} |")
-    return "\n".join(L) + "\n"
+    return L
 
 
 def _stability_rule(level, resamples) -> str:
