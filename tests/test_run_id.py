@@ -26,6 +26,13 @@ def test_another_agent_is_named_too():
     assert RunId("v2", "random_walk", 0).name == "v2/random_walk/seed0"
 
 
+def test_a_seed_read_from_a_table_is_an_int():
+    import numpy as np
+
+    rid = RunId.of("case1", "partial", "vanilla", np.int64(2111))
+    assert type(rid.seed) is int and rid.name == "case1/partial-vanilla/seed2111"
+
+
 def test_snakemake_wildcards_pass_through():
     assert run_name("{case}", variant_name("partial", "vanilla"), 5) == \
         "{case}/partial-vanilla/seed5"
@@ -43,7 +50,7 @@ def test_a_bad_name_is_a_one_line_value_error(name):
     assert "\n" not in str(e.value) and str(e.value)
 
 
-@pytest.mark.parametrize("args", [("", "ppo", 1), ("case1", "ppo", -1), ("case1", "ppo", True),
+@pytest.mark.parametrize("args", [("", "ppo", 1), ("case1", "ppo", -1), ("case1", "ppo", True), ("case1", "ppo", 1.0),
                                   ("case1", "-vanilla", 1), ("case1", 3, 1)])
 def test_bad_parts_are_refused(args):
     with pytest.raises(ValueError):

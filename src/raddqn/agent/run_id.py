@@ -15,9 +15,12 @@ runs without importing it.
 
 from __future__ import annotations
 
+import operator
 import re
 from dataclasses import dataclass
 from pathlib import Path
+
+import numpy as np
 
 __all__ = ["RUN_PATTERN", "RunId", "run_name", "variant_name"]
 
@@ -50,8 +53,13 @@ class RunId:
     def __post_init__(self):
         if not isinstance(self.case, str) or not re.fullmatch(r"[^/\s]+", self.case):
             raise ValueError(f"run case must be a case id (no '/' or space), got {self.case!r}")
-        if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
+        try:  # a NumPy integer (a seed read from a table) too
+            seed = operator.index(self.seed)
+        except TypeError:
+            seed = None
+        if seed is None or isinstance(self.seed, bool | np.bool_) or seed < 0:
             raise ValueError(f"run seed must be a non-negative integer, got {self.seed!r}")
+        object.__setattr__(self, "seed", int(seed))
         if not isinstance(self.variant, str) or not _VARIANT.fullmatch(self.variant):
             raise ValueError("run variant must be EXPLORATION-SYNC or an agent's name (one "
                              f"lower-case word), got {self.variant!r}")
