@@ -64,8 +64,9 @@ def test_learning_fused_follows_the_reference_until_rounding_diverges():
         ref.tick()
     fus.tick()
     assert fus.tick_no == ref.tick_no == h.batch_size + 1
-    assert torch.equal(ref.obs, fus.obs) and torch.equal(ref.ARQ[..., :3], fus.ARQ[..., :3])
-    assert max(float((a - b).abs().max()) for a, b in zip(ref.P, fus.P, strict=True)) < 1e-4
+    assert torch.equal(ref.obs, fus.obs) and torch.equal(ref.slots[..., :3], fus.slots[..., :3])
+    assert max(float((a - b).abs().max())
+               for a, b in zip(ref.online_params, fus.online_params, strict=True)) < 1e-4
     for tr in (ref, fus):
         while not tr.finished:
             tr.tick()
@@ -109,6 +110,30 @@ def test_the_steps_resolve_and_record_themselves(tmp_path):
         assert json.loads((tmp_path / step / "run.json").read_text())["step"] == step
 
 
+def test_the_ctypes_batch_mirrors_the_compiled_one_field_by_field():
+    """The C++ step exports each Batch field's name, offsetof and sizeof; loading checks the
+    ctypes mirror against them, and a mirror with two fields swapped or one of another type
+    is refused naming the field."""
+    import ctypes
+
+    lib = fused.load_library()
+    theirs = fused.compiled_layout(lib)
+    assert theirs == fused.batch_layout(fused._Batch) and len(theirs) > 90
+    fused.check_layout(lib)
+    fields = list(fused._Batch._fields_)
+    names = [f[0] for f in fields]
+    i = names.index("gamma")
+    swapped = [*fields[:i], fields[i + 1], fields[i], *fields[i + 2:]]  # two doubles
+    retyped = [(n, ctypes.c_int32) if n == "k0" else (n, *t) for n, *t in fields]
+    for bad, field in ((swapped, "gamma"), (retyped, "k0")):
+        struct = type("Bad", (ctypes.Structure,), {"_fields_": bad})
+        with pytest.raises(RuntimeError, match=f"C\\+\\+ {field} "):
+            fused.check_layout(lib, struct)
+    short = type("Short", (ctypes.Structure,), {"_fields_": fields[:-1]})
+    with pytest.raises(RuntimeError, match=f"{len(fields)} fields of .* {len(fields) - 1} of"):
+        fused.check_layout(lib, short)
+
+
 def test_without_a_compiler_auto_falls_back_in_one_line_and_fused_refuses(tmp_path):
     """A fresh process with no compiler on PATH and an empty build cache: ``auto`` trains with
     the reference step after one line on stderr; ``--step fused`` is a one-line usage error."""
@@ -136,7 +161,7 @@ def test_a_checkpoint_holds_every_target_value():
     tr = fused.FusedTrainer([RunSpec("case1", "vanilla", "vanilla", 4)], h)
     while tr.tick_no < 2 * h.chunk:
         tr.tick()
-    q = tr.ARQ[0, :tr.count, 3]
+    q = tr.slots[0, :tr.count, 3]
     pending = q.isnan()
     assert pending.any()  # the lazy rule really defers
     kept = q[~pending].clone()
@@ -144,10 +169,10 @@ def test_a_checkpoint_holds_every_target_value():
     after = st["ARQ"][:tr.count, 3]
     assert not after.isnan().any() and torch.equal(after[~pending], kept)
     # eager: the target network on the stored next states
-    vT = tr.mlp.views([t[:1] for t in tr.P_target])
+    vT = tr.mlp.views([t[:1] for t in tr.target_params])
     from raddqn.agent.qnet import forward
 
-    eager = forward(vT, tr.S2[:1, :tr.count], h.leaky_slope).amax(2)[0]
+    eager = forward(vT, tr.next_states[:1, :tr.count], h.leaky_slope).amax(2)[0]
     assert float((eager - after).abs().max()) < 1e-5
 
 

@@ -33,11 +33,9 @@ the reference.
 from __future__ import annotations
 
 import ctypes
-import functools
 import hashlib
 import os
 import platform
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -46,12 +44,13 @@ from pathlib import Path
 
 import torch
 
+from .compiler import find_compiler, version_output
 from .hyper import LOG_COLUMN, Hyper
 from .replay import key_dtype
 from .train import Trainer
 
-__all__ = ["FusedTrainer", "STEPS", "fused_step_problem", "resolve_step", "make_trainer",
-           "load_library", "library_variant", "build_info", "gemm", "periods", "FLAGS"]
+__all__ = ["FusedTrainer", "STEPS", "fused_step_problem", "resolve_step", "load_library",
+           "check_layout", "library_variant", "build_info", "gemm", "periods", "FLAGS"]
 
 STEPS = ("auto", "fused", "reference")  #: the trainer's step: fused where it can, or one
 FLAGS = ("-O3", "-march=native", "-ffp-contract=off", "-mprefer-vector-width=512", "-fopenmp",
@@ -97,25 +96,6 @@ class _Batch(ctypes.Structure):
     ]
 
 
-def _compiler() -> str | None:
-    cxx = os.environ.get("CXX") or "c++"
-    return shutil.which(cxx) or (None if os.environ.get("CXX") else shutil.which("g++"))
-
-
-@functools.cache
-def compiler_version() -> str | None:
-    """The first line of the compiler's ``--version`` (None without a compiler): part of the
-    machine fingerprint of fused-step runs (:mod:`raddqn.agent.fingerprint`)."""
-    cxx = _compiler()
-    if cxx is None:
-        return None
-    try:
-        out = subprocess.run([cxx, "--version"], capture_output=True, text=True, timeout=60)
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return (out.stdout.splitlines() or [""])[0].strip() or None
-
-
 def _cpu_fingerprint() -> str:
     """The CPU's model and feature flags (what -march=native compiles for)."""
     info = ""
@@ -141,15 +121,11 @@ def _build(defines: tuple[str, ...] = ()) -> Path:
     """Compile the library (or find it cached); raises RuntimeError with a one-line reason.
     ``defines`` (``NAME=VALUE``) build a variant, for tests (``RADDQN_VW=4``: another vector
     width)."""
-    cxx = _compiler()
+    cxx = find_compiler()
     if cxx is None:
         raise RuntimeError("no C++ compiler (c++, g++ or $CXX) on PATH")
     src = resources.files("raddqn.agent").joinpath("csrc", SOURCE).read_bytes()
-    try:
-        version = subprocess.run([cxx, "--version"], capture_output=True, text=True,
-                                 timeout=60).stdout
-    except (OSError, subprocess.SubprocessError) as e:
-        raise RuntimeError(f"{cxx} --version failed: {e}") from None
+    version = version_output(cxx)
     flags = [*FLAGS, *(f"-D{d}" for d in defines)]
     key = hashlib.sha256(b"\0".join([src, version.encode(), " ".join(flags).encode(),
                                      _cpu_fingerprint().encode()])).hexdigest()[:16]
@@ -201,9 +177,41 @@ def _open(path: Path) -> ctypes.CDLL:
     lib.raddqn_gemm.argtypes = [_I, _I, _I, _P, _P, _P]
     lib.raddqn_periods.restype = None
     lib.raddqn_periods.argtypes = [_I, _P, _P, _F, _P]
-    if lib.raddqn_batch_size() != ctypes.sizeof(_Batch):
-        raise RuntimeError("the compiled Batch and raddqn.agent.fused._Batch differ")
+    lib.raddqn_batch_fields.restype = ctypes.c_char_p
+    lib.raddqn_batch_layout.restype = ctypes.c_int64
+    lib.raddqn_batch_layout.argtypes = [_P, _I]
+    check_layout(lib)
     return lib
+
+
+def batch_layout(struct: type[ctypes.Structure]) -> list[tuple[str, int, int]]:
+    """(name, offset, size) of each field of a ctypes structure, in order."""
+    return [(name, getattr(struct, name).offset, getattr(struct, name).size)
+            for name, *_ in struct._fields_]
+
+
+def compiled_layout(lib: ctypes.CDLL) -> list[tuple[str, int, int]]:
+    """(name, offsetof, sizeof) of each field of the compiled ``Batch``, in order."""
+    names = lib.raddqn_batch_fields().decode().rstrip(",").split(",")
+    out = (_I * (2 * len(names)))()
+    if lib.raddqn_batch_layout(ctypes.addressof(out), len(names)) != len(names):
+        raise RuntimeError("the compiled Batch's field list and layout differ in length")
+    return [(n, out[2 * i], out[2 * i + 1]) for i, n in enumerate(names)]
+
+
+def check_layout(lib: ctypes.CDLL, struct: type[ctypes.Structure] = _Batch) -> None:
+    """Check the ctypes mirror ``struct`` against the compiled ``Batch`` field by field (name,
+    offset, size) and in total size; a RuntimeError names the first field that differs."""
+    ours, theirs = batch_layout(struct), compiled_layout(lib)
+    for i, (a, b) in enumerate(zip(ours, theirs, strict=False)):
+        if a != b:
+            raise RuntimeError(f"the compiled Batch and raddqn.agent.fused.{struct.__name__} "
+                               f"differ at field {i}: C++ {b[0]} (offset {b[1]}, {b[2]} bytes),"
+                               f" ctypes {a[0]} (offset {a[1]}, {a[2]} bytes)")
+    if len(ours) != len(theirs) or lib.raddqn_batch_size() != ctypes.sizeof(struct):
+        raise RuntimeError(f"the compiled Batch and raddqn.agent.fused.{struct.__name__} "
+                           f"differ: {len(theirs)} fields of {lib.raddqn_batch_size()} bytes "
+                           f"in C++, {len(ours)} of {ctypes.sizeof(struct)} in ctypes")
 
 
 def library_variant(*defines: str) -> ctypes.CDLL:
@@ -279,22 +287,12 @@ def resolve_step(step: str, hyper: Hyper | None = None, device="cpu") -> str:
     return "reference"
 
 
-def make_trainer(specs, hyper: Hyper | None = None, cases_path=None, device="cpu",
-                 step: str = "auto") -> Trainer:
-    """A :class:`FusedTrainer` or a reference :class:`raddqn.agent.train.Trainer`, as
-    :func:`resolve_step` decides."""
-    cls = FusedTrainer if resolve_step(step, hyper, device) == "fused" else Trainer
-    return cls(specs, hyper, cases_path, device)
-
-
 class FusedTrainer(Trainer):
     """:class:`raddqn.agent.train.Trainer` whose :meth:`tick` trains every run through the rest of
     the current chunk of ``h.chunk`` ticks in compiled code (CPU, float32): each run on one
     thread, move after move with its weights hot in cache, its episode ends included. Between
     calls, the random streams are refilled and finished runs retired, as the reference does
     it; checkpoints fall on chunk boundaries there too, so nothing else changes."""
-
-    step_name = "fused"
 
     def __init__(self, specs, hyper=None, cases_path=None, device="cpu", profile=False):
         problem = fused_step_problem(hyper, device)
@@ -329,7 +327,7 @@ class FusedTrainer(Trainer):
         b.H1, b.H2 = h.hidden
         b.NLOG = self.acc.shape[1]
         b.threads = torch.get_num_threads()
-        for i, t in enumerate(self.P):
+        for i, t in enumerate(self.online_params):
             b.psize[i] = t[0].numel()
         b.key64 = key_dtype(h.replay_size) == torch.int64
         b.noise, b.peek_release, b.max_moves = h.noise, h.peek_test == "release", h.max_moves
@@ -350,14 +348,16 @@ class FusedTrainer(Trainer):
         b.gamma, b.slope, b.lr = h.gamma, h.leaky_slope, h.lr
         b.beta1, b.beta2 = h.adam_betas
         b.adam_eps, b.sync_every, b.slowness = h.adam_eps, h.sync_every, h.slowness
-        arrays = {  # field: (tensor, dtype)
+        # field of the C Batch: (tensor, dtype); the C names are short (S, S2, ARQ: the
+        # trainer's states, next_states, slots; P, PT below: online_params, target_params)
+        arrays = {
             "nbr": (env.nbr_safe, torch.long), "open_moves": (env.open_moves, torch.bool),
             "reward_table": (env.reward_table, torch.float32), "exit": (env.exit, torch.long),
             "start": (env.start, torch.long), "base_obs": (env.base_obs, torch.float32),
             "pos": (env.pos, torch.long), "visited": (env.visited, torch.bool),
             "moves": (env.moves, torch.long), "mask": (env.mask, torch.bool),
-            "S": (self.S, torch.float32), "S2": (self.S2, torch.float32),
-            "ARQ": (self.ARQ, torch.float32), "obs": (self.obs, torch.float32),
+            "S": (self.states, torch.float32), "S2": (self.next_states, torch.float32),
+            "ARQ": (self.slots, torch.float32), "obs": (self.obs, torch.float32),
             "prev_r": (self.prev_r, torch.float32), "first": (self.first, torch.bool),
             "eps": (self.eps, torch.float64), "allowed": (self.allowed, torch.bool),
             "expl": (self.expl, torch.long), "code_buf": (self._code_buf, torch.int32),
@@ -383,7 +383,7 @@ class FusedTrainer(Trainer):
                 raise RuntimeError(f"fused step: {name} is not a contiguous CPU {dt} tensor")
             setattr(b, name, t.data_ptr())
         for i in range(6):
-            b.P[i], b.PT[i] = ptr(self.P[i]), ptr(self.P_target[i])
+            b.P[i], b.PT[i] = ptr(self.online_params[i]), ptr(self.target_params[i])
             b.m1[i], b.m2[i] = ptr(self.m[i]), ptr(self.v[i])
         if self.profile is not None:
             if self._prof is None or len(self._prof) != self.R:
