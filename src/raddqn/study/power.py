@@ -35,6 +35,7 @@ import yaml
 
 from ..agent.fingerprint import describe, fingerprint_id
 from ..agent.hyper import VARIANTS, Hyper
+from ..agent.run_id import RunId
 from ..world.cases import get_case
 from ..world.ground_truth import ground_truth
 from .check import (
@@ -140,7 +141,7 @@ def run_grid(work: Path, name: str, grid: dict, seeds, sets: dict, step: str,
              for a in ("--set", f"{k}={json.dumps(v)}")]
     jobs = []
     for c in grid["cases"]:
-        runs = [f"{c}/{e}-{s}/seed{seed}" for e, s in VARIANTS for seed in seeds]
+        runs = [RunId.of(c, e, s, seed).name for e, s in VARIANTS for seed in seeds]
         jobs.append([sys.executable, "-c", _MAIN, "train-batch", "--run", *runs,
                      "--out", str(d / "runs"), "--episodes", str(grid["episodes"]), *flags,
                      "--step", step, "--threads", "1", "--quiet"])
@@ -155,7 +156,8 @@ def run_grid(work: Path, name: str, grid: dict, seeds, sets: dict, step: str,
     tables, episodes = [], []
     for c in grid["cases"]:
         gt = ground_truth(get_case(c), hyper)
-        dirs = [d / "runs" / c / f"{e}-{s}" / f"seed{seed}" for e, s in VARIANTS for seed in seeds]
+        dirs = [RunId.of(c, e, s, seed).directory(d / "runs") for e, s in VARIANTS
+                for seed in seeds]
         runs, eps = summarize_case(dirs, gt, grid["window"], *grid["dnc"])
         tables.append(runs)
         episodes.append(eps[EPISODE_KEEP])
