@@ -258,8 +258,22 @@ def test_optimum_is_a_valid_certified_episode_no_worse_than_dijkstra(truths):
         assert d["within_move_limit"]
         assert o["discounted_return"] >= d["discounted_return"] - 1e-12, cid
         assert o["discounted_return"] <= o["upper_bound"] + 1e-9
-        if o["method"] == "dp":
-            assert o["discounted_return"] == pytest.approx(o["upper_bound"], rel=1e-12)
+        if o["method"] == "dp":  # the same arithmetic: equal to the last bit on every machine
+            assert o["discounted_return"] == o["upper_bound"], cid
+
+
+def test_discounted_return_is_horners_form_in_python_floats():
+    """Bit for bit r_1 + g (r_2 + g (...)) with one multiply and one add per reward: no NumPy
+    power or pairwise sum, whose rounding depends on the CPU's vector width."""
+    rng = np.random.default_rng(5)
+    for n in (0, 1, 7, 8, 9, 16, 31, 200):
+        r = rng.normal(size=n) * 10.0
+        for g in (0.9, 0.99, 1.0):
+            want = 0.0
+            for x in r[::-1]:
+                want = float(x) + g * want
+            assert discounted_return(r, g) == want
+    assert discounted_return([1.0, 2.0, 3.0], 0.5) == 1.0 + 0.5 * (2.0 + 0.5 * 3.0)
 
 
 @pytest.mark.parametrize(

@@ -103,6 +103,12 @@ def path_rewards(case: Case, path, cfg: RewardConfig | None = None) -> np.ndarra
 
 
 def discounted_return(rewards, gamma: float = 0.9) -> float:
-    """sum_t gamma^t r_{t+1}."""
-    r = np.asarray(rewards, dtype=np.float64)
-    return float(np.sum(r * gamma ** np.arange(len(r))))
+    """sum_t gamma^t r_{t+1}, in Horner's form r_1 + gamma (r_2 + gamma (r_3 + ...)) with Python
+    floats: one multiply and one add per reward, in a fixed order, so the same bits on every
+    machine (NumPy's vectorised power and summation round differently on an AVX-512 Intel and an
+    AVX2 AMD), and the arithmetic of the ground truth's dynamic programme, so the return of a
+    path that programme certifies equals its ``upper_bound`` exactly."""
+    total = 0.0
+    for r in reversed(np.asarray(rewards, dtype=np.float64).tolist()):
+        total = r + gamma * total
+    return total
