@@ -118,18 +118,18 @@ def episode_paths(npz) -> list[list[tuple[int, int]]]:
 
 
 def _visits(case, cells, types, offsets, first_episode: int) -> tuple[np.ndarray, np.ndarray]:
-    n = case.grid_size
+    c, shape = case.n_cells, case.shape
     start = case.cell(case.start)
     seg = slice(offsets[first_episode], offsets[-1])
-    counts = np.bincount(cells[seg], minlength=n * n)
+    counts = np.bincount(cells[seg], minlength=c)
     counts[start] += len(offsets) - 1 - first_episode
     # the cell each move was taken from: the previous cell entered, or S on an episode's first
     frm = np.empty_like(cells)
     frm[1:] = cells[:-1]
     frm[offsets[:-1][offsets[:-1] < len(cells)]] = start
-    by_type = np.stack([np.bincount(frm[seg][types[seg] == t], minlength=n * n)
+    by_type = np.stack([np.bincount(frm[seg][types[seg] == t], minlength=c)
                         for t in range(3)])
-    return counts.reshape(n, n), by_type.reshape(3, n, n)
+    return counts.reshape(shape), by_type.reshape(3, *shape)
 
 
 def write_run(result, hyper, directory, meta: dict, greedy: dict | None = None) -> None:

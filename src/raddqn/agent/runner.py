@@ -98,9 +98,9 @@ def _batches(states: list[dict | None], cases: list[Case]) -> list[list[int]]:
     input size) and resume tick; a run's numbers do not depend on its batch, so the split
     changes none of them, and with the fused step a batch costs the sum of its runs' moves
     whatever their mix."""
-    groups: dict[tuple[int, int, int], list[int]] = {}
+    groups: dict[tuple[int, int, int, int], list[int]] = {}
     for i, st in enumerate(states):
-        key = (-1 if st is None else int(st["scalars"][0]), cases[i].grid_size,
+        key = (-1 if st is None else int(st["scalars"][0]), cases[i].width, cases[i].height,
                cases[i].n_sources)
         groups.setdefault(key, []).append(i)
     return [members for _key, members in sorted(groups.items())]

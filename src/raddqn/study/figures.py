@@ -126,11 +126,12 @@ def _plt():
     return plt
 
 
-def _grid_axes(ax, n):
+def _grid_axes(ax, n, m=None):
+    m = n if m is None else m
     ax.set_xlim(-0.5, n - 0.5)
-    ax.set_ylim(-0.5, n - 0.5)
+    ax.set_ylim(-0.5, m - 0.5)
     ax.set_xticks(range(n))
-    ax.set_yticks(range(n))
+    ax.set_yticks(range(m))
     ax.set_xlabel("x (cell)")
     ax.set_ylabel("y (cell)")
     ax.set_aspect("equal")
@@ -164,17 +165,19 @@ def _field(ax, fig, case, values, label, log=True, cmap="magma", vmin=None, vmax
     from matplotlib.colors import LogNorm
 
     v = np.where(np.isfinite(values), values, np.nan)
+    for x, y in case.walls:  # walls are drawn like sources' cells: dark, no value
+        v[y, x] = np.nan
     m = np.ma.masked_invalid(v)
     pos = m[m > 0]
     norm = LogNorm(vmin=max(pos.min(), 1e-3), vmax=pos.max()) if log and pos.size else None
     kw = {} if norm is not None else {"vmin": vmin, "vmax": vmax}
     cm = _plt().get_cmap(cmap).with_extremes(bad="#2b2b2b")
-    n = case.grid_size
-    im = ax.imshow(m, origin="lower", extent=(-0.5, n - 0.5, -0.5, n - 0.5), cmap=cm,
+    n, rows = case.width, case.height
+    im = ax.imshow(m, origin="lower", extent=(-0.5, n - 0.5, -0.5, rows - 0.5), cmap=cm,
                    norm=norm, **kw)
     if m.count():  # an empty field (vanilla exploration's converted moves) gets no scale
         fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04, label=label)
-    _grid_axes(ax, n)
+    _grid_axes(ax, n, rows)
     return im
 
 
@@ -334,13 +337,12 @@ def _density(ax, fig, R, cid, variant):
     v = R.visits(cid, variant)
     _field(ax, fig, case, np.where(v > 0, v, np.nan), "visits (all episodes, all seeds)",
            cmap="viridis")
-    n = case.grid_size
-    xs = np.arange(n)
+    xs, ys = np.arange(case.width), np.arange(case.height)
     if np.nanmax(v) > 0:
         level = np.log10(v + 1)
         for src in case.sources:  # a source cell is never visited: no contour around it
             level[src.pos[1], src.pos[0]] = np.nan
-        ax.contour(xs, xs, np.ma.masked_invalid(level), levels=6, colors="white",
+        ax.contour(xs, ys, np.ma.masked_invalid(level), levels=6, colors="white",
                    linewidths=0.6)
     _marks(ax, case)
     ax.set_title(f"(b) {CASE_LABELS[cid]}: visit density\n{R.variant_title(cid, variant)}")

@@ -1,8 +1,10 @@
 """The scenario catalogue: rooms with radioactive point sources (paper section III).
 
-A case is a square floor of ``grid_size`` x ``grid_size`` cells in the paper's frame (x to the
-right, y up), an entry S, an exit E and point sources with a strength each. Cases are read
-from ``config/cases.yaml`` (or another file given with ``--cases``) and validated: every
+A case is a floor of ``width`` x ``height`` cells in the paper's frame (x to the right, y up;
+square, ``grid_size`` x ``grid_size``, in the catalogue), an entry S, an exit E, point sources
+with a strength each and, on floors beyond the paper's, impassable wall cells and an optional
+shielding by them (:mod:`raddqn.world.floors` reads such floors from a floor file). Cases are
+read from ``config/cases.yaml`` (or another file given with ``--cases``) and validated: every
 problem is reported as one :class:`CaseError` line naming the file, the case and the field.
 """
 
@@ -61,22 +63,54 @@ class Case:
     #: the layout was chosen by a training screen for agreeing with the paper's results, so
     #: that agreement is not independent evidence (the paper comparison says so)
     screened: bool = False
+    #: wall cells (x, y): impassable (none in the catalogue)
+    walls: frozenset[tuple[int, int]] = frozenset()
+    #: rows of the floor (its y extent); 0 means square, ``grid_size`` rows. ``grid_size`` is
+    #: the width (x extent), so the flat index ``y * grid_size + x`` holds for a rectangle too
+    rows: int = 0
+    #: shielding: each wall cell crossed by the line from a source to a cell multiplies that
+    #: source's contribution by this transmission (:mod:`raddqn.world.shielding`); None: off
+    transmission: float | None = None
+    #: the floor's own move limit (an episode fails after move max_moves + 1); None: the
+    #: trainer's (:data:`raddqn.world.core.MAX_MOVES` by default)
+    max_moves: int | None = None
 
     @property
     def n_sources(self) -> int:
         return len(self.sources)
 
     @property
+    def width(self) -> int:
+        """Cells along x (``grid_size``)."""
+        return self.grid_size
+
+    @property
+    def height(self) -> int:
+        """Cells along y (``rows``, or ``grid_size`` for a square floor)."""
+        return self.rows or self.grid_size
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(height, width)``: the shape of a ``[y, x]`` field."""
+        return self.height, self.width
+
+    @property
+    def n_cells(self) -> int:
+        return self.width * self.height
+
+    @property
     def impassable(self) -> frozenset[tuple[int, int]]:
         """The cells (x, y) a walk may not enter: the sources', where the exposure is infinite
-        (:func:`raddqn.world.reward.exposure_field`). The one home of the rule: the
-        catalogue's reachability check, the batched floor and the ground truth read it."""
-        return frozenset(s.pos for s in self.sources)
+        (:func:`raddqn.world.reward.exposure_field`), and the walls. The one home of the rule:
+        the catalogue's reachability check, the batched floor (hence the action mask, the
+        next-valid-move rule, the peek test and the fused step, which reads its tables) and
+        the ground truth read it."""
+        return frozenset(s.pos for s in self.sources) | self.walls
 
     def passable(self) -> np.ndarray:
         """``[y, x]`` booleans, True where a walk may enter (every cell but the
         :attr:`impassable` ones)."""
-        ok = np.ones((self.grid_size, self.grid_size), dtype=bool)
+        ok = np.ones(self.shape, dtype=bool)
         for x, y in self.impassable:
             ok[y, x] = False
         return ok
@@ -97,6 +131,12 @@ class Case:
             ],
             "provenance": self.provenance,
             **({"screened": True} if self.screened else {}),
+            # beyond the paper's floors only, so that a catalogue case's dict is unchanged
+            **({"size": [self.width, self.height]} if self.rows else {}),
+            **({"walls": [list(w) for w in sorted(self.walls)]} if self.walls else {}),
+            **({"shielding": {"transmission": self.transmission}}
+               if self.transmission is not None else {}),
+            **({"max_moves": self.max_moves} if self.max_moves is not None else {}),
         }
 
 
@@ -222,14 +262,14 @@ def case_from_dict(
 
 def _reachable(case: Case) -> bool:
     """Whether the exit can be reached from the start by the 8 moves over passable cells."""
-    n, exit_, blocked = case.grid_size, case.exit, case.impassable
+    w, h, exit_, blocked = case.width, case.height, case.exit, case.impassable
     seen, todo = {case.start}, [case.start]
     while todo:
         x, y = todo.pop()
         for dx in (-1, 0, 1):
             for dy in (-1, 0, 1):
                 c = (x + dx, y + dy)
-                if c not in seen and 0 <= c[0] < n and 0 <= c[1] < n and c not in blocked:
+                if c not in seen and 0 <= c[0] < w and 0 <= c[1] < h and c not in blocked:
                     if c == exit_:
                         return True
                     seen.add(c)

@@ -6,13 +6,14 @@ R = 1 and the trainer steps it with one environment per run.
 
 Rules:
 - Eight moves, :data:`ACTIONS`, in the release's order mapped into the paper frame.
-- A move is valid when its target is inside the grid, is not a source and was not visited in
-  this episode (the start counts as visited).
+- A move is valid when its target is inside the grid, is not a source or a wall and was not
+  visited in this episode (the start counts as visited).
 - After each move: the episode is won on entering the exit; otherwise it fails when the move
   counter exceeds ``max_moves`` (right after move 31 for 30) or when the new cell has no valid
   move (a dead end). The win test comes first, so reaching the exit on move 31 is a win.
 - Observation: one 0/1 plane of N x N per piece in the order player, goal, source 1..K,
-  flattened to (K + 2) N^2; planes are indexed ``y * N + x``. Noise is supplied by the caller
+  flattened to (K + 2) N^2; planes are indexed ``y * N + x`` (N x M, ``y * N + x``, on a
+  rectangular floor of width N). Noise is supplied by the caller
   (uniform in [0, 1/N) after every move in the release; none on the first observation), so the
   dynamics hold no random state.
 """
@@ -49,23 +50,26 @@ FAIL_NONE, FAIL_MOVE_LIMIT, FAIL_DEAD_END = 0, 1, 2
 
 def observation_size(case: Case) -> int:
     """Length of a case's flattened observation: (K + 2) planes of N x N (player, goal, the K
-    sources), the network's input width."""
-    return (case.n_sources + 2) * case.grid_size ** 2
+    sources; N x M on a rectangle), the network's input width."""
+    return (case.n_sources + 2) * case.n_cells
 
 
-def neighbour_table(n: int) -> np.ndarray:
-    """``(N*N, 8)`` target cell of each move from each cell, -1 where it leaves the grid."""
-    y, x = np.divmod(np.arange(n * n), n)
-    out = np.full((n * n, len(ACTIONS)), -1, dtype=np.int64)
+def neighbour_table(n: int, m: int | None = None) -> np.ndarray:
+    """``(N*M, 8)`` target cell of each move from each cell of an N (x) by M (y, default N)
+    grid, -1 where it leaves the grid."""
+    m = n if m is None else m
+    y, x = np.divmod(np.arange(n * m), n)
+    out = np.full((n * m, len(ACTIONS)), -1, dtype=np.int64)
     for a, (dx, dy) in enumerate(ACTIONS):
         tx, ty = x + dx, y + dy
-        ok = (tx >= 0) & (tx < n) & (ty >= 0) & (ty < n)
+        ok = (tx >= 0) & (tx < n) & (ty >= 0) & (ty < m)
         out[ok, a] = ty[ok] * n + tx[ok]
     return out
 
 
 class GridBatch:
-    """R floors of the same size and source count (cases may differ run by run)."""
+    """R floors of the same shape and source count (cases may differ run by run; walls
+    too)."""
 
     def __init__(
         self,
@@ -77,28 +81,28 @@ class GridBatch:
     ):
         if not cases:
             raise ValueError("GridBatch needs at least one case")
-        n, k = cases[0].grid_size, cases[0].n_sources
-        if any(c.grid_size != n or c.n_sources != k for c in cases):
+        n, m, k = cases[0].width, cases[0].height, cases[0].n_sources
+        if any((c.width, c.height, c.n_sources) != (n, m, k) for c in cases):
             raise ValueError("all cases of a batch need the same grid size and source count")
         reward = reward or RewardConfig()
         self.cases, self.reward_cfg, self.max_moves = list(cases), reward, max_moves
-        self.R, self.N, self.K, self.C = len(cases), n, k, n * n
+        self.R, self.N, self.K, self.C = len(cases), n, k, n * m
         self.obs_dim = observation_size(cases[0])
         self.device, self.dtype = torch.device(device), dtype
         dev = self.device
 
-        nbr = torch.as_tensor(neighbour_table(n), device=dev)
+        nbr = torch.as_tensor(neighbour_table(n, m), device=dev)
         self.nbr = nbr
         self.nbr_in = nbr >= 0
         self.nbr_safe = nbr.clamp(min=0)
         rew = np.stack([reward_field(c, reward).ravel() for c in cases])
         expo = np.stack([exposure_field(c, reward.gamma_const).ravel() for c in cases])
-        passable = np.stack([c.passable().ravel() for c in cases])  # not a source cell
+        passable = np.stack([c.passable().ravel() for c in cases])  # not a source or wall
         self.passable = torch.as_tensor(passable, device=dev)
-        # (R, C, 8): the move stays inside the grid and does not enter a source (fixed per
-        # floor); only the visited test changes during an episode
+        # (R, C, 8): the move stays inside the grid and does not enter a source or a wall
+        # (fixed per floor); only the visited test changes during an episode
         self.open_moves = self.nbr_in & self.passable[:, self.nbr_safe]
-        # Source cells are never entered; keep their table entries finite but meaningless.
+        # Source and wall cells are never entered; keep their entries finite but meaningless.
         self.reward_table = torch.as_tensor(np.where(passable, rew, 0.0), dtype=dtype,
                                             device=dev)
         self.exposure_table = torch.as_tensor(np.where(passable, expo, 0.0),
@@ -181,10 +185,12 @@ class GridBatch:
 
 
 def render_ascii(case: Case, visited=None, agent: tuple[int, int] | None = None) -> str:
-    """Text map, top row y = N - 1: ``S`` entry, ``E`` exit, ``1``..``9`` sources (``#`` past
-    nine), ``A`` agent, ``o`` visited, ``.`` free."""
-    N = case.grid_size
-    grid = [["." for _ in range(N)] for _ in range(N)]
+    """Text map, top row y = M - 1: ``S`` entry, ``E`` exit, ``1``..``9`` sources (``#`` past
+    nine), ``A`` agent, ``o`` visited, ``X`` wall, ``.`` free."""
+    N, M = case.width, case.height
+    grid = [["." for _ in range(N)] for _ in range(M)]
+    for x, y in case.walls:
+        grid[y][x] = "X"
     if visited is not None:
         for c in np.flatnonzero(visited):
             y, x = divmod(int(c), N)
@@ -195,6 +201,6 @@ def render_ascii(case: Case, visited=None, agent: tuple[int, int] | None = None)
     grid[case.exit[1]][case.exit[0]] = "E"
     if agent is not None and agent not in (case.start, case.exit):
         grid[agent[1]][agent[0]] = "A"
-    rows = [f"{y:>2} " + " ".join(grid[y]) for y in range(N - 1, -1, -1)]
+    rows = [f"{y:>2} " + " ".join(grid[y]) for y in range(M - 1, -1, -1)]
     rows.append("   " + " ".join(str(x % 10) for x in range(N)))
     return "\n".join(rows) + "\n"

@@ -79,16 +79,15 @@ def _summary(case: Case, path, cfg: RewardConfig, gamma: float) -> dict[str, Any
 def graph(case: Case, gamma_const: float = 1.0) -> nx.Graph:
     """The floor as a weighted graph (paper section II-C, "Finding ground-truth").
 
-    Nodes are the free cells ``(x, y)`` (every cell but the sources), each with its
+    Nodes are the free cells ``(x, y)`` (every cell but the sources and walls), each with its
     ``exposure``; edges join 8-neighbours and weigh the mean of the two cells' exposures
     (attribute ``weight``).
     """
     field = exposure_field(case, gamma_const)
-    n = case.grid_size
     passable = case.passable()
     g = nx.Graph()
-    for y in range(n):
-        for x in range(n):
+    for y in range(case.height):
+        for x in range(case.width):
             if passable[y, x]:
                 g.add_node((x, y), exposure=float(field[y, x]))
     for (x, y) in list(g.nodes):
@@ -181,9 +180,8 @@ def _dp_bounds(case: Case, rew: np.ndarray, gamma: float, horizon: int) -> np.nd
     """``V[k, c]``: best discounted return from cell c reaching E within k moves, revisits
     allowed except S (a relaxation: an upper bound on every simple path). ``-inf`` where E is
     out of reach; ``V[k, E] = 0`` (the episode has ended)."""
-    n = case.grid_size
-    c = n * n
-    nbr = neighbour_table(n)
+    c = case.n_cells
+    nbr = neighbour_table(case.width, case.height)
     s, e = case.cell(case.start), case.cell(case.exit)
     ok = (nbr >= 0)
     tgt = np.where(ok, nbr, 0)
@@ -201,7 +199,7 @@ def _dp_bounds(case: Case, rew: np.ndarray, gamma: float, horizon: int) -> np.nd
 
 def _moves(case: Case) -> list[list[int]]:
     """Passable targets of each cell (never S, which counts as visited from the start)."""
-    nbr = neighbour_table(case.grid_size)
+    nbr = neighbour_table(case.width, case.height)
     s = case.cell(case.start)
     ok = case.passable().ravel()
     out: list[list[int]] = []

@@ -16,8 +16,10 @@ Reward modes (``RewardConfig.mode``):
     n / offset - exposure(E) is used there.
 
 In both, exposure(p) = sum_i Gamma * S_i / d(p, s_i)^2 with Euclidean distances in cells
-(inverse-square law); it is infinite on a source cell, which is impassable. Where the paper and
-the release differ: ``docs/fidelity.md``, rows "exit pull", "reward at E".
+(inverse-square law), each term multiplied by T^k on a floor with shielding (k wall cells
+crossed, :mod:`raddqn.world.shielding`); it is infinite on a source cell, which is
+impassable. Where the paper and the release differ: ``docs/fidelity.md``, rows "exit pull",
+"reward at E".
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .cases import Case
+from .shielding import transmission_factors
 
 __all__ = ["RewardConfig", "exposure_field", "reward_field", "path_exposure", "path_rewards",
            "discounted_return", "GAMMA"]
@@ -60,19 +63,25 @@ class RewardConfig:
 
 
 def _grid(case: Case) -> tuple[np.ndarray, np.ndarray]:
-    n = case.grid_size
-    y, x = np.mgrid[0:n, 0:n]
+    y, x = np.mgrid[0:case.height, 0:case.width]
     return x.astype(np.float64), y.astype(np.float64)
 
 
 def exposure_field(case: Case, gamma_const: float = 1.0) -> np.ndarray:
-    """Exposure sum_i Gamma S_i / R_{s,i}^2 at every cell, ``[y, x]``; ``inf`` on sources."""
+    """Exposure sum_i Gamma S_i / R_{s,i}^2 at every cell, ``[y, x]``; ``inf`` on sources.
+    With the floor's shielding on (``case.transmission``), source i's term is multiplied by
+    T^k, k the wall cells its line to the cell crosses (:mod:`raddqn.world.shielding`)."""
     x, y = _grid(case)
     field = np.zeros_like(x)
+    shielded = case.transmission is not None and bool(case.walls)
     with np.errstate(divide="ignore"):
         for s in case.sources:
             d2 = (x - s.pos[0]) ** 2 + (y - s.pos[1]) ** 2
-            field += gamma_const * s.strength / d2
+            term = gamma_const * s.strength / d2
+            if shielded:
+                term = term * transmission_factors(s.pos, case.shape, case.walls,
+                                                   case.transmission)
+            field += term
     return field
 
 
