@@ -644,7 +644,7 @@ def test_prefix_kept_for_paths_starting_with_raddqn(run_main, tmp_path):
     (["cases", "--bogus"], "raddqn: unrecognized arguments: --bogus"),
     ([], "raddqn: the following arguments are required: command"),
     (["train", *QUICK, "--out", "run", "--threads", "x"], "raddqn: train: argument --threads"),
-    (["show"], "raddqn: show: the following arguments are required: case"),
+    (["show"], "raddqn: show: give CASE or --floor FILE"),
 ])
 def test_parser_messages_prefixed_once(run_main, tmp_path, argv, start):
     rc, out, err = run_main(*argv)

@@ -15,8 +15,9 @@ from pathlib import Path
 
 import torch
 
-from ..world.cases import Case, get_case
+from ..world.cases import Case
 from ..world.core import GridBatch, observation_size
+from ..world.floors import resolve_case
 from ..world.reward import discounted_return
 from .hyper import Hyper
 from .qnet import STATE_DICT_NAMES, state_dict_problem
@@ -94,7 +95,7 @@ def recompute_greedy(directory) -> dict:
     if info["status"] != "complete":
         raise ValueError(f"{d}: run is not complete (status {info['status']!r})")
     try:
-        case, h = get_case(info["case"]), Hyper.from_dict(info["hyper"])
+        case, h = resolve_case(info["case"]), Hyper.from_dict(info["hyper"])
         seed = int(info["seed"])
     except (TypeError, ValueError) as e:
         raise ValueError(f"{info_p}: {e}") from None

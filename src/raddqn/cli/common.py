@@ -14,13 +14,15 @@ import torch
 import yaml
 
 from ..agent.fused import STEPS, resolve_step
-from ..world.cases import _one_line
+from ..world.cases import _one_line, get_case
+from ..world.floors import load_floor
 from ..world.reward import MODES, RewardConfig
 
 __all__ = ["EXIT_USAGE", "SEED_LIMIT", "UsageError", "Parser", "positive_int", "nonnegative_int",
            "probability",
            "seed", "seed_problem", "yaml_problem", "read_yaml", "add_cases_flag",
-           "add_reward_flags", "resolve_device", "one_line", "add_step_flag", "checked_step"]
+           "add_reward_flags", "resolve_device", "one_line", "add_step_flag", "checked_step",
+           "add_floor_flag", "case_of", "floor_max_moves"]
 
 EXIT_USAGE = 2
 SEED_LIMIT = 2 ** 64  #: seeds are 0 <= seed < 2**64 (what torch.Generator.manual_seed takes)
@@ -120,6 +122,44 @@ def add_cases_flag(p) -> None:
     p.add_argument("--cases", metavar="PATH", default=None,
                    help="case catalogue YAML (default: $RADDQN_CASES, else the shipped "
                    "config/cases.yaml)")
+
+
+def add_floor_flag(p, many: bool = False) -> None:
+    p.add_argument("--floor", metavar="FILE", nargs="+" if many else None, default=None,
+                   help="a floor file (YAML: walls, shielding, any size; docs/floors.md) "
+                   "instead of a catalogue case" + ("; several train one after another" if many
+                                                     else ""))
+
+
+def case_of(args, positional: bool = False):
+    """The floor a command plays: ``--floor FILE`` or the case (``args.case``) from the
+    catalogue; exactly one of them (a :class:`UsageError` otherwise)."""
+    flag = "CASE" if positional else "--case"
+    cmd = getattr(args, "command", None)
+    where = f"{cmd}: " if cmd else ""
+    if args.floor is not None and args.case is not None:
+        raise UsageError(f"{where}give {flag} or --floor, not both")
+    if args.floor is not None:
+        return load_floor(args.floor)
+    if args.case is None:
+        raise UsageError(f"{where}give {flag} or --floor FILE")
+    return get_case(args.case, args.cases)
+
+
+def floor_max_moves(cases, max_moves: int, default: int, what: str) -> int:
+    """The move limit for ``cases``: ``max_moves`` unless it is the ``default`` and a floor
+    fixes its own (then the floor's); a :class:`UsageError` where floors or the flag
+    disagree."""
+    own = {c.max_moves for c in cases if c.max_moves is not None}
+    if not own:
+        return max_moves
+    if len(own) > 1:
+        raise UsageError(f"the floors fix different max_moves ({', '.join(map(str, sorted(own)))})"
+                         "; train them one at a time")
+    cap = own.pop()
+    if max_moves not in (default, cap):
+        raise UsageError(f"{what} {max_moves}: the floor fixes max_moves {cap}")
+    return cap
 
 
 def add_reward_flags(p) -> None:

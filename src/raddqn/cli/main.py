@@ -7,6 +7,7 @@ on stderr naming what is wrong, exit code 2, and nothing written.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import sys
@@ -23,8 +24,9 @@ from ..agent.run_files import CHECKPOINT_EVERY, CheckpointError
 from ..agent.run_id import RunId
 from ..agent.runner import train_runs
 from ..study.release_log import agreement, format_updates, read_log, read_log_syncs, replay_sync
-from ..world.cases import CaseError, get_case, load_catalogue
+from ..world.cases import Case, CaseError, get_case, load_catalogue
 from ..world.core import render_ascii
+from ..world.floors import FloorError, load_floor
 from ..world.ground_truth import ground_truth
 from ..world.reward import RewardConfig, exposure_field
 from .common import (
@@ -32,9 +34,12 @@ from .common import (
     Parser,
     UsageError,
     add_cases_flag,
+    add_floor_flag,
     add_reward_flags,
     add_step_flag,
+    case_of,
     checked_step,
+    floor_max_moves,
     one_line,
     positive_int,
     read_yaml,
@@ -55,24 +60,31 @@ def cmd_cases(args) -> int:
 
 
 def cmd_show(args) -> int:
-    case = get_case(args.case, args.cases)
+    case = case_of(args, positional=True)
     print(f"{case.id}: {case.title}")
-    print(f"grid {case.grid_size} x {case.grid_size}, S = {case.start}, E = {case.exit}")
+    print(f"grid {case.width} x {case.height}, S = {case.start}, E = {case.exit}")
     for i, s in enumerate(case.sources, 1):
         print(f"  source {i} ({s.name}) at {s.pos}, strength {s.strength:g}")
+    if case.walls:
+        shield = (f", shielding: transmission {case.transmission:g} per wall cell crossed"
+                  if case.transmission is not None else ", no shielding")
+        print(f"  {len(case.walls)} wall cells (X){shield}")
     print()
     print(render_ascii(case))
-    print("exposure sum_i S_i / d^2 (rows from y = N - 1 down to 0; 'src' on sources):")
+    print("exposure sum_i S_i / d^2 (rows from y = N - 1 down to 0; 'src' on sources"
+          + (", 'wall' on walls):" if case.walls else "):"))
     f = exposure_field(case)
-    for y in range(case.grid_size - 1, -1, -1):
-        cells = ["  src" if not (v < float("inf")) else f"{v:5.2f}" for v in f[y]]
+    for y in range(case.height - 1, -1, -1):
+        cells = ["  src" if not (v < float("inf")) else " wall" if (x, y) in case.walls
+                 else f"{v:5.2f}" for x, v in enumerate(f[y])]
         print(f"{y:>2} " + " ".join(cells))
-    print("   " + " ".join(f"{x:>5}" for x in range(case.grid_size)))
+    print("   " + " ".join(f"{x:>5}" for x in range(case.width)))
     return 0
 
 
 def cmd_ground_truth(args) -> int:
-    case = get_case(args.case, args.cases)
+    case = case_of(args, positional=True)
+    args.max_moves = floor_max_moves([case], args.max_moves, Hyper.max_moves, "--max-moves")
     try:
         RewardConfig(mode=args.reward_mode, n=args.n)
     except ValueError as e:
@@ -144,8 +156,12 @@ def _train(args, specs, dirs) -> int:
     # every check comes before anything is written (or torch's thread count is changed)
     hyper = _hyper(args)
     device = resolve_device(args.device)
-    for s in specs:
-        get_case(s.case, args.cases)  # unknown cases fail before anything is written
+    # unknown cases fail before anything is written
+    cases = [s.case if isinstance(s.case, Case) else get_case(s.case, args.cases)
+             for s in specs]
+    cap = floor_max_moves(cases, hyper.max_moves, Hyper.max_moves, "max_moves")
+    if cap != hyper.max_moves:
+        hyper = dataclasses.replace(hyper, max_moves=cap)
     _check_out_dirs(specs, dirs)
     torch.set_num_threads(args.threads)
     step = checked_step(args.step, hyper, device)
@@ -209,7 +225,10 @@ def _spec(case, exploration, sync, seed):
 
 
 def cmd_train(args) -> int:
-    return _train(args, [_spec(args.case, args.exploration, args.sync, args.seed)], [args.out])
+    case = case_of(args) if args.floor is not None else args.case
+    if case is None:
+        raise UsageError("train: give --case or --floor FILE")
+    return _train(args, [_spec(case, args.exploration, args.sync, args.seed)], [args.out])
 
 
 def _runs_file_specs(path) -> list:
@@ -290,7 +309,11 @@ def cmd_train_batch(args) -> int:
             seen.add(spec.name)
             specs.append(spec)
     else:
-        specs = [_spec(c, e, s, seed) for c in args.case for e in args.exploration
+        floors = [load_floor(f) for f in args.floor] if args.floor else None
+        if floors and args.case is not None:
+            raise UsageError("train-batch: give --case or --floor, not both")
+        specs = [_spec(c, e, s, seed) for c in (floors or args.case or ["case1"])
+                 for e in args.exploration
                  for s in args.sync for seed in args.seed]
         seen = set()
         for s in specs:
@@ -333,12 +356,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_cases)
 
     p = sub.add_parser("show", help="print a case's map and exposure field")
-    p.add_argument("case")
+    p.add_argument("case", nargs="?", default=None)
+    add_floor_flag(p)
     add_cases_flag(p)
     p.set_defaults(func=cmd_show)
 
     p = sub.add_parser("ground-truth", help="Dijkstra path and certified optimum of a case")
-    p.add_argument("case")
+    p.add_argument("case", nargs="?", default=None)
+    add_floor_flag(p)
     p.add_argument("--json", action="store_true", help="print JSON")
     add_reward_flags(p)
     p.add_argument("--gamma", type=float, default=Hyper.gamma,
@@ -350,7 +375,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_ground_truth)
 
     p = sub.add_parser("train", help="train one run into --out DIR")
-    p.add_argument("--case", required=True)
+    p.add_argument("--case", default=None, help="a catalogue case (or give --floor FILE)")
+    add_floor_flag(p)
     p.add_argument("--exploration", choices=EXPLORATIONS, required=True)
     p.add_argument("--sync", choices=SYNCS, required=True)
     p.add_argument("--seed", type=seed, required=True, help="0 <= seed < 2**64")
@@ -362,7 +388,8 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Train the grid --case x --exploration x --sync x --seed, "
                        "the runs named by --run, or those listed in --runs-file, into "
                        "OUT/{case}/{exp}-{sync}/seed{s}.")
-    p.add_argument("--case", nargs="+", default=["case1"])
+    p.add_argument("--case", nargs="+", default=None, help="catalogue cases (default case1)")
+    add_floor_flag(p, many=True)
     p.add_argument("--exploration", nargs="+", choices=EXPLORATIONS, default=list(EXPLORATIONS))
     p.add_argument("--sync", nargs="+", choices=SYNCS, default=list(SYNCS))
     p.add_argument("--seed", nargs="+", type=seed, default=[RELEASE_SEEDS[0]],
@@ -399,6 +426,10 @@ def main(argv=None) -> int:
     try:
         args = build_parser().parse_args(argv)
         return args.func(args)
+    except FloorError as e:  # every problem of a floor file, one line each
+        for line in e.problems:
+            print(f"raddqn: {line}", file=sys.stderr)
+        return EXIT_USAGE
     except (UsageError, CaseError) as e:
         print(f"raddqn: {one_line(e)}", file=sys.stderr)
         return EXIT_USAGE

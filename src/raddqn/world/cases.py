@@ -123,7 +123,8 @@ class Case:
         return {
             "id": self.id,
             "title": self.title,
-            "grid_size": self.grid_size,
+            # a rectangle says its size with "size" below
+            **({} if self.rows else {"grid_size": self.grid_size}),
             "start": list(self.start),
             "exit": list(self.exit),
             "sources": [

@@ -13,7 +13,7 @@ import numpy as np
 import torch
 from gymnasium import spaces
 
-from .cases import Case, get_case
+from .cases import Case
 from .core import (
     ACTIONS,
     FAIL_DEAD_END,
@@ -23,6 +23,7 @@ from .core import (
     GridBatch,
     render_ascii,
 )
+from .floors import load_floor, resolve_case
 from .reward import RewardConfig
 
 __all__ = ["ACTIONS", "RadGridEnv"]
@@ -38,15 +39,16 @@ class RadGridEnv(gym.Env):
     ## Description
     An N x N grid of cells in the paper's frame (x to the right, y up; 10 x 10 in every
     catalogue case, S = (0, 9) top left, E = (9, 0) bottom right) holds K point sources, each
-    with a strength (``config/cases.yaml``: Cases I-V, V1-V3 and the release's layout). A
-    source cell is impassable and the agent may not revisit a cell in an episode. A thin
+    with a strength (``config/cases.yaml``: Cases I-V, V1-V3 and the release's layout), or a
+    floor file's N x M grid with walls (``floor=``, ``docs/floors.md``). A source or wall cell
+    is impassable and the agent may not revisit a cell in an episode. A thin
     wrapper of :class:`raddqn.world.core.GridBatch` with one floor: the trainer steps the same core,
     so both share one implementation of the rules.
 
     ## Action Space
     ``Discrete(8)``: the moves :data:`raddqn.world.core.ACTIONS` as (dx, dy), in the release's index
     order up, down, left, right, up-right, up-left, down-right, down-left. A move off the grid,
-    onto a source or onto a visited cell is invalid (``info["action_mask"]`` lists the valid
+    onto a source, onto a wall or onto a visited cell is invalid (``info["action_mask"]`` lists the valid
     ones); an invalid action is replaced by the next valid one in index order, the paper's
     "asked to choose the next available valid action" (``info["invalid_action"]`` says so).
 
@@ -80,16 +82,18 @@ class RadGridEnv(gym.Env):
     import gymnasium as gym, raddqn
     env = gym.make("RadGrid-v0", case="case1", reward_mode="release", n=1.0, gamma_const=1.0,
                    noise=True, max_moves=30, cases_path=None, render_mode="ansi")
+    env = gym.make("RadGrid-v0", floor="my_floor.yaml")
     ```
     - ``case``: a catalogue id, a case mapping or a :class:`raddqn.world.cases.Case`.
+    - ``floor``: a floor file (:func:`raddqn.world.floors.load_floor`), instead of ``case``.
     - ``reward_mode``, ``n``, ``gamma_const``: eq. 2's mode, exit weight n and constant Gamma
       (defaults: :class:`raddqn.world.reward.RewardConfig`).
     - ``noise``: the observation noise on or off.
-    - ``max_moves``: an episode fails after move ``max_moves + 1`` (default
-      :data:`raddqn.world.core.MAX_MOVES`).
+    - ``max_moves``: an episode fails after move ``max_moves + 1`` (default: the floor's
+      ``max_moves``, else :data:`raddqn.world.core.MAX_MOVES`).
     - ``cases_path``: another catalogue YAML.
     - ``render_mode``: ``"ansi"`` draws the floor as text (``S``, ``E``, source digits,
-      ``A`` agent, ``o`` visited).
+      ``X`` walls, ``A`` agent, ``o`` visited).
 
     ## Version History
     - v0: the initial version.
@@ -104,13 +108,16 @@ class RadGridEnv(gym.Env):
         n: float = RewardConfig.n,
         gamma_const: float = RewardConfig.gamma_const,
         noise: bool = OBSERVATION_NOISE,
-        max_moves: int = MAX_MOVES,
+        max_moves: int | None = None,
         cases_path: str | None = None,
         render_mode: str | None = None,
+        floor: str | None = None,
     ):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}")
-        self.case = get_case(case, cases_path)
+        self.case = load_floor(floor) if floor is not None else resolve_case(case, cases_path)
+        if max_moves is None:
+            max_moves = MAX_MOVES if self.case.max_moves is None else self.case.max_moves
         self.reward_cfg = RewardConfig(mode=reward_mode, n=n, gamma_const=gamma_const)
         self.core = GridBatch([self.case], self.reward_cfg, max_moves=max_moves)
         self.noise, self.render_mode = noise, render_mode
