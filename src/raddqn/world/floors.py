@@ -15,6 +15,8 @@ and exits with code 2 before anything is written.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import os
 import re
@@ -28,8 +30,8 @@ import yaml
 from .cases import Case, CaseError, Source, _one_line, get_case
 from .core import ACTIONS, MAX_MOVES
 
-__all__ = ["FLOOR_KEYS", "FloorError", "fewest_moves", "floor_from_dict", "load_floor",
-           "resolve_case"]
+__all__ = ["FLOOR_KEYS", "FloorError", "canonical_floor", "fewest_moves", "floor_from_dict",
+           "floor_hash", "load_floor", "resolve_case"]
 
 #: every key a floor file may hold (required: title, sources, start, exit and one of
 #: grid_size and size)
@@ -124,6 +126,30 @@ def fewest_moves(case: Case) -> int | None:
         return nx.shortest_path_length(g, case.start, case.exit)
     except (nx.NetworkXNoPath, nx.NodeNotFound):
         return None
+
+
+def canonical_floor(case: Case) -> dict[str, Any]:
+    """What makes a floor the floor it is, in one canonical form: its size, S, E, sources as
+    sorted ``[x, y, strength]`` (names and order do not count), sorted walls, the move cap
+    (:data:`raddqn.world.core.MAX_MOVES` when the floor states none) and the transmission
+    (None without shielding or without walls). Id, title and provenance do not count."""
+    return {
+        "size": [case.width, case.height],
+        "start": list(case.start),
+        "exit": list(case.exit),
+        "sources": sorted([s.pos[0], s.pos[1], float(s.strength)] for s in case.sources),
+        "walls": sorted(list(w) for w in case.walls),
+        "max_moves": MAX_MOVES if case.max_moves is None else case.max_moves,
+        "transmission": case.transmission if case.walls else None,
+    }
+
+
+def floor_hash(case: Case) -> str:
+    """The floor's canonical hash: sha256 (hex) of :func:`canonical_floor` as JSON with sorted
+    keys and no spaces (``json.dumps(..., sort_keys=True, separators=(",", ":"))``; floats as
+    Python writes them, the shortest repr that reads back)."""
+    text = json.dumps(canonical_floor(case), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def floor_from_dict(d: Any, floor_id: str = "floor", file: str = "<dict>") -> Case:
