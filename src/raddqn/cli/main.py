@@ -48,6 +48,7 @@ from .common import (
     seed_problem,
     yaml_problem,
 )
+from .floors import add_floors_command
 from .speed import add_bench_command
 from .study import add_study_commands
 
@@ -419,6 +420,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_study_commands(sub)
     add_bench_command(sub)
+    add_floors_command(sub)
     return top
 
 

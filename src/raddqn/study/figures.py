@@ -33,7 +33,7 @@ from .figure_data import BAND, NAME, SKIP, write_figure_data
 from .stats import combination_intervals, moving_average
 from .tables import CASE_LABELS, table2
 
-__all__ = ["FIGURES", "CAPTIONS", "Results", "draw"]
+__all__ = ["FIGURES", "CAPTIONS", "Results", "draw", "draw_floor_map", "floor_map"]
 
 #: one colour per exploration; S_v solid, S_improv dashed (training-compare figures)
 EXPLORATION_COLOURS = {"vanilla": "#616161", "partial": "#1565c0", "restricted": "#c62828"}
@@ -807,6 +807,56 @@ CAPTIONS = {
     "variant over all seeds (black, offset slightly); best as in Table II: the highest mean "
     "reward per step among the variants that are not DNC.",
 }
+
+
+def floor_map(case, dijkstra: dict, title: str | None = None):
+    """A floor drawn like Fig. 3a: the exposure field (log scale, a.u.), the walls (grey),
+    the sources with their strengths, S, E and the Dijkstra path(s) (``dijkstra``: the dict
+    of :func:`raddqn.world.ground_truth.dijkstra`)."""
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+    from matplotlib.ticker import MaxNLocator
+
+    plt = _plt()
+    n, rows = case.width, case.height
+    side = min(11.0, 3.2 + 0.2 * max(n, rows))
+    fig, ax = plt.subplots(figsize=(side * n / max(n, rows) + 1.4, side * rows / max(n, rows)))
+    _exposure(ax, fig, case)
+    if case.walls:
+        wall = np.zeros(case.shape)
+        for x, y in case.walls:
+            wall[y, x] = 1
+        ax.imshow(np.ma.masked_equal(wall, 0), origin="lower", cmap=ListedColormap(["#b0b0b0"]),
+                  extent=(-0.5, n - 0.5, -0.5, rows - 0.5), vmin=0, vmax=1)
+    paths = dijkstra["paths"] or [dijkstra["path"]]
+    for i, path in enumerate(paths[:3]):
+        _path(ax, path, **DIJKSTRA, ls=DIJKSTRA_STYLES[i],
+              label="Dijkstra path" + (f" {i + 1} of {dijkstra['n_optimal']}"
+                                       if dijkstra["n_optimal"] > 1 else "")
+              + f" (exposure {dijkstra['exposure']:.2f}, {dijkstra['steps']} moves)"
+              if i == 0 else None)
+    _marks(ax, case, strengths=True)
+    handles, _ = ax.get_legend_handles_labels()
+    if case.walls:
+        shield = ("" if case.transmission is None
+                  else f", transmission {case.transmission:g} per wall cell")
+        handles.append(Patch(fc="#b0b0b0", ec="none", label=f"wall{shield}"))
+    handles.append(Patch(fc="#2b2b2b", ec="none", label="source cell (strength in a.u.)"))
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.08), fontsize=7,
+              ncol=1, frameon=False)
+    if max(n, rows) > 16:  # one tick a cell would crowd the axes
+        ax.xaxis.set_major_locator(MaxNLocator(10, integer=True))
+        ax.yaxis.set_major_locator(MaxNLocator(10, integer=True))
+    ax.set_title(title or f"{case.id}: exposure and the Dijkstra path")
+    fig.tight_layout()
+    return fig
+
+
+def draw_floor_map(case, dijkstra: dict, out, title: str | None = None) -> None:
+    """:func:`floor_map` into the PNG ``out``, written atomically."""
+    fig = floor_map(case, dijkstra, title)
+    atomic_write(Path(out), lambda t: fig.savefig(t, format="png", bbox_inches="tight"))
+    _plt().close(fig)
 
 
 def caption(name: str, window: int, variant: str) -> str:
