@@ -1,6 +1,8 @@
-"""The data files the package reads at run time: the case catalogue and the paper's tables.
+"""The data files the package reads at run time: the case catalogue, the floor families and
+their test floors' manifest, and the paper's tables.
 
-Their one copy is the repository's ``config/`` (``config/cases.yaml``, ``config/paper/*.csv``);
+Their one copy is the repository's ``config/`` (``config/cases.yaml``, ``config/floors.yaml``,
+``config/floors-test-manifest.json``, ``config/paper/*.csv``);
 ``src/raddqn/config`` links to it, so an editable install reads the repository's files and a
 wheel carries them as package data (``pyproject.toml``). Overrides: ``--cases`` (or the
 ``RADDQN_CASES`` environment variable) for the catalogue, ``--paper`` and ``--table`` for the
