@@ -153,7 +153,8 @@ def add_floors_command(sub) -> None:
                          "split, manifest (docs/floors.md)",
                          description="Floors drawn from a family and a seed alone "
                          "(config/floors.yaml, docs/floors.md#generated-floor-families).")
-    fsub = top.add_subparsers(dest="floors_command", required=True, parser_class=type(top))
+    fsub = top.add_subparsers(dest="floors_command", metavar="COMMAND", required=True,
+                              parser_class=type(top))
 
     p = fsub.add_parser("list", help="the family names, one a line")
     _families_flag(p)
