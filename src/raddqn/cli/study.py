@@ -658,7 +658,7 @@ def _add_check_power(sub) -> None:
                        "hyperparameter slips), and the null runs of the paired test (the "
                        "reference step, which changes the rounding only, on 30 seeds); write "
                        "quick-exact.json, quick.csv, quick-episodes.csv.gz, quick-paired.json, "
-                       "power.csv and power.md into --out-dir. About 90 min on 2 cores (a few "
+                       "power.csv and power.md into --out-dir. About 75 min on 2 cores (a few "
                        "minutes once cached).")
     p.add_argument("--work", default="results/check-power", metavar="DIR",
                    help="where the grids are trained and cached (a rerun reuses them)")

@@ -6,12 +6,10 @@ Why it has power. A run's random streams come from its seed alone (torch's gener
 initial weights, every exploration draw, the minibatch keys, the observation noise), so on any
 machine a run of the same configuration and seed makes the same moves as the reference's until
 a near tie of Q values falls the other way under other rounding: measured with the reference
-step against the fused one (other kernels, other sums), the runs agree move for move for
-hundreds of moves, often for the whole 300-episode run, and the loss of each agreeing episode
-differs by about 1e-8 relative (``power.md``). A change of rule or hyperparameter shows much
-sooner and much larger: a learning rate 20 % off moves the loss by 1e-2 from the second
-episode, another discount, reward, observation noise, replay size or minibatch from the first
-episodes; the exploration floor changes the logged epsilon, which is the same on every machine.
+step against the fused one (other kernels, other sums), 358 of 360 runs agree move for move
+beyond episode 6 (median first difference: episode 46; ``power.md``). A change of rule or
+hyperparameter shows sooner in many runs at once: a learning rate 20 % off, another discount,
+reward, observation noise, replay size or minibatch within the first 1-11 episodes; the exploration floor changes the logged epsilon, which is the same on every machine.
 
 Per run (:func:`paired_runs`): ``streams`` (its first episode equals the reference's: the
 random streams agree), ``diverge`` (the first episode where a count, the outcome, the return
