@@ -18,7 +18,7 @@ from ..world.cases import _one_line, get_case
 from ..world.floors import load_floor
 from ..world.reward import MODES, RewardConfig
 
-__all__ = ["EXIT_USAGE", "SEED_LIMIT", "UsageError", "Parser", "positive_int", "nonnegative_int",
+__all__ = ["EXIT_USAGE", "print_floor_contents", "SEED_LIMIT", "UsageError", "Parser", "positive_int", "nonnegative_int",
            "probability",
            "seed", "seed_problem", "yaml_problem", "read_yaml", "add_cases_flag",
            "add_reward_flags", "resolve_device", "one_line", "add_step_flag", "checked_step",
@@ -144,6 +144,17 @@ def case_of(args, positional: bool = False):
     if args.case is None:
         raise UsageError(f"{where}give {flag} or --floor FILE")
     return get_case(args.case, args.cases)
+
+
+def print_floor_contents(case) -> None:
+    """A floor's sources and walls, a line each, as ``raddqn show`` and ``raddqn floors show``
+    print them."""
+    for i, s in enumerate(case.sources, 1):
+        print(f"  source {i} ({s.name}) at {s.pos}, strength {s.strength:g}")
+    if case.walls:
+        shield = (f", shielding: transmission {case.transmission:g} per wall cell crossed"
+                  if case.transmission is not None else ", no shielding")
+        print(f"  {len(case.walls)} wall cells (X){shield}")
 
 
 def floor_max_moves(cases, max_moves: int, default: int, what: str) -> int:

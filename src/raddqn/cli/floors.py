@@ -30,7 +30,7 @@ from ..world.families import (
 )
 from ..world.floors import floor_hash
 from ..world.ground_truth import dijkstra
-from .common import UsageError, add_cases_flag, seed
+from .common import UsageError, add_cases_flag, print_floor_contents, seed
 
 __all__ = ["add_floors_command", "floor_yaml"]
 
@@ -89,12 +89,7 @@ def cmd_show(args) -> int:
     print(f"{case.id}: {case.title}")
     print(f"grid {case.width} x {case.height}, S = {case.start}, E = {case.exit}, "
           f"max_moves {case.max_moves}, sha256 {floor_hash(case)}")
-    for i, s in enumerate(case.sources, 1):
-        print(f"  source {i} ({s.name}) at {s.pos}, strength {s.strength:g}")
-    if case.walls:
-        shield = (f", shielding: transmission {case.transmission:g} per wall cell crossed"
-                  if case.transmission is not None else ", no shielding")
-        print(f"  {len(case.walls)} wall cells (X){shield}")
+    print_floor_contents(case)
     if stats["draws"] > 1:
         print(f"  drawn {stats['draws']} times ({stats['unreachable']} with E cut off, "
               f"{stats['too_far']} with E beyond the move cap)")

@@ -42,6 +42,7 @@ from .common import (
     floor_max_moves,
     one_line,
     positive_int,
+    print_floor_contents,
     read_yaml,
     resolve_device,
     seed,
@@ -64,12 +65,7 @@ def cmd_show(args) -> int:
     case = case_of(args, positional=True)
     print(f"{case.id}: {case.title}")
     print(f"grid {case.width} x {case.height}, S = {case.start}, E = {case.exit}")
-    for i, s in enumerate(case.sources, 1):
-        print(f"  source {i} ({s.name}) at {s.pos}, strength {s.strength:g}")
-    if case.walls:
-        shield = (f", shielding: transmission {case.transmission:g} per wall cell crossed"
-                  if case.transmission is not None else ", no shielding")
-        print(f"  {len(case.walls)} wall cells (X){shield}")
+    print_floor_contents(case)
     print()
     print(render_ascii(case))
     print("exposure sum_i S_i / d^2 (rows from y = N - 1 down to 0; 'src' on sources"
