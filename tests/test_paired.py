@@ -15,10 +15,11 @@ from raddqn.study.paired import (
     judge,
     load_limits,
     paired_runs,
+    window_bound,
     write_limits,
 )
 
-LIMITS = {"loss_rel_max": 1e-4, "early_episode": 20, "early_runs_max": 1}
+LIMITS = {"loss_rel_max": 1e-4, "windows": [{"episode": 20, "runs_max": 1}]}
 
 
 def _episodes(seeds=(1, 2, 3), n=30, cells=(("case1", "vanilla", "vanilla"),)):
@@ -90,6 +91,22 @@ def test_early_divergence_counts_up_to_its_limit_only():
     assert judge(paired_runs(late, ref), LIMITS)[0]
 
 
+def test_each_window_flips_on_its_own():
+    # an early window (none by episode 5) and a later one (at most 1 by episode 20)
+    two = {"loss_rel_max": 1e-4, "windows": [{"episode": 5, "runs_max": 0},
+                                             {"episode": 20, "runs_max": 1}]}
+    ref = _episodes()
+    late = _set(_set(ref, 1, 10, "n_model", 9), 2, 15, "steps", 1)  # two by 20, none by 5
+    ok, lines = judge(paired_runs(late, ref), two)
+    assert not ok and [ln for ln in lines if ln.startswith("FAIL")] == [
+        "FAIL: runs whose moves leave the reference's by episode 20: 2 of 3 (at most 1)"]
+    early = _set(ref, 3, 4, "win", 7)  # one by episode 5: only the early window fails
+    ok, lines = judge(paired_runs(early, ref), two)
+    assert not ok and [ln for ln in lines if ln.startswith("FAIL")] == [
+        "FAIL: runs whose moves leave the reference's by episode 5: 1 of 3 (at most 0)"]
+    assert judge(paired_runs(_set(ref, 1, 10, "n_model", 9), ref), two)[0]  # one by 20: allowed
+
+
 def test_calibration_sets_the_latest_episode_its_false_alarm_bound_allows():
     # 300 null runs of 400 episodes, one leaving the reference's moves at each episode from
     # 10 on: every later episode lets one more run in
@@ -98,14 +115,24 @@ def test_calibration_sets_the_latest_episode_its_false_alarm_bound_allows():
                          "episodes": 400, "streams": True, "diverge": 10 + np.arange(n),
                          "loss_rel": 1e-8, "epsilon": True})
     lim = calibrate(null, runs=36, episodes=400, runs_max=6, target=0.01)
-    e = lim["early_episode"]
-    assert 10 <= e < 300 and lim["false_alarm_upper"] <= 0.01
-    assert lim["null_early"] == e - 9 > 0  # some null runs diverge early, and that is allowed
+    (w,) = lim["windows"]
+    e = w["episode"]
+    assert 10 <= e < 300 and lim["false_alarm_upper"] == w["false_alarm_upper"] <= 0.01
+    assert w["null_early"] == e - 9 > 0  # some null runs diverge early, and that is allowed
     k = int((null["diverge"] <= e + 1).sum())
     assert false_alarm_bound(binomial_upper(k, n), 36, 6) > 0.01  # one more would not do
     # allowing fewer early runs per grid moves the limit earlier, never later
-    assert calibrate(null, runs=36, episodes=400, runs_max=2)["early_episode"] < e
+    assert calibrate(null, runs=36, episodes=400, runs_max=2)["windows"][0]["episode"] < e
     assert lim["loss_rel_max"] == pytest.approx(1e-6)  # the floor: 100 x 1e-8 is below it
+    # two windows share the target: each is set for half of it, so each ends no later than
+    # alone, and their bounds add up to at most the target (a union bound)
+    two = calibrate(null, runs=36, episodes=400, runs_max=(2, 6), target=0.01)
+    w2, w6 = two["windows"]
+    assert w6["episode"] < e and w6["false_alarm_upper"] <= 0.005 < w["false_alarm_upper"]
+    assert w2["episode"] < w6["episode"] and w2["runs_max"] == 2
+    assert two["false_alarm_upper"] == pytest.approx(
+        w2["false_alarm_upper"] + w6["false_alarm_upper"]) and two["false_alarm_upper"] <= 0.01
+    assert window_bound(null, 36, two["windows"]) == pytest.approx(two["false_alarm_upper"])
     with pytest.raises(ValueError, match="epsilon"):
         calibrate(null.assign(epsilon=False), runs=36, episodes=100)
 
@@ -164,7 +191,10 @@ def test_other_random_streams_fall_back_on_the_unpaired_numbers(tmp_path, capsys
 
 
 @pytest.mark.parametrize("text, reason", [
-    ("{}", "needs the numbers"), ("not json", "not a JSON file"),
+    ("{}", "needs the number loss_rel_max"), ("not json", "not a JSON file"),
+    ('{"loss_rel_max": 1, "windows": []}', "windows must be a list"),
+    ('{"loss_rel_max": 1, "windows": [{"episode": 4.5, "runs_max": 1}]}', "whole numbers"),
+    ('{"loss_rel_max": 1, "early_episode": 6, "early_runs_max": 3}', "windows must be"),
 ])
 def test_bad_limits_are_one_line(tmp_path, capsys, text, reason):
     ref = _episodes()

@@ -56,9 +56,9 @@ from .paired import (
     TARGET_FALSE_ALARMS,
     binomial_upper,
     calibrate,
-    false_alarm_bound,
     judge,
     paired_runs,
+    window_bound,
     write_limits,
 )
 from .summary import summarize_case, write_table
@@ -212,18 +212,22 @@ def _caught(runs, ref, z, q_max) -> tuple[bool, int, float]:
 
 
 #: how many of a grid's runs may leave the reference's moves early: the options compared
-RUNS_MAX_OPTIONS = tuple(range(0, 7))
+#: the allowances the paired test may use: one window (runs_max by the early episode) or two
+#: (an early and a later one, each set for half the false-alarm target)
+RUNS_MAX_OPTIONS = (*((m,) for m in range(0, 7)),
+                    *((m, m2) for m in (2, 3, 4) for m2 in (12, 15, 18, 21)))
 
 
 def paired_options(null: pd.DataFrame, null_seeds, tables: dict, runs: int,
                    episodes: int) -> pd.DataFrame:
-    """Per allowance of early-diverging runs (``RUNS_MAX_OPTIONS``): the limit episode set on
-    all ``null`` runs and its false-alarm bound; the same limit set on the first half of the
-    null seeds and the false-alarm bound measured on the other half (held out: runs that set
-    nothing); and how many of the panel's changes of rule (``tables`` but the unperturbed grid
-    and ``ROUNDING_ONLY``) it catches. ``chosen``: among the allowances whose held-out bound
-    is within the target (1 %), the one that catches the most, the smallest among ties (where
-    none is, the one of the smallest held-out bound)."""
+    """Per allowance of early-diverging runs (``RUNS_MAX_OPTIONS``: one window or two): the
+    windows' episodes set on all ``null`` runs and their false-alarm bound; the same windows
+    set on the first half of the null seeds and the false-alarm bound measured on the other
+    half (held out: runs that set nothing); and how many of the panel's changes of rule
+    (``tables`` but the unperturbed grid and ``ROUNDING_ONLY``) they catch. ``chosen``: among
+    the allowances whose held-out bound is within the target (1 %), the one that catches the
+    most, the smallest in-sample bound among ties (where none is within the target, the one of
+    the smallest held-out bound)."""
     half = set(null_seeds[:len(null_seeds) // 2])
     fit, held = null[null["seed"].isin(half)], null[~null["seed"].isin(half)]
     rows = []
@@ -231,22 +235,29 @@ def paired_options(null: pd.DataFrame, null_seeds, tables: dict, runs: int,
     for m in RUNS_MAX_OPTIONS:
         lim = calibrate(null, runs, episodes, m)
         part = calibrate(fit, runs, episodes, m)
-        k = int((held["diverge"] <= part["early_episode"]).sum())
         caught = [n for n in rules if not judge(tables[n], lim)[0]]
-        rows.append({"runs_max": m, "early episode": lim["early_episode"],
+        rows.append({"runs_max": " + ".join(map(str, m)),
+                     "episodes": " + ".join(str(w["episode"]) for w in lim["windows"]),
                      "false alarms at most": lim["false_alarm_upper"],
-                     "held-out: early episode": part["early_episode"],
-                     "held-out: runs": len(held), "held-out: early": k,
-                     "held-out: false alarms at most": false_alarm_bound(
-                         binomial_upper(k, len(held)), runs, m),
+                     "held-out: episodes": " + ".join(str(w["episode"])
+                                                      for w in part["windows"]),
+                     "held-out: runs": len(held),
+                     "held-out: early": " + ".join(
+                         str(int((held["diverge"] <= w["episode"]).sum()))
+                         for w in part["windows"]),
+                     "held-out: false alarms at most": window_bound(held, runs,
+                                                                    part["windows"]),
                      "caught": len(caught), "of": len(rules),
                      "unperturbed passes": judge(next(iter(tables.values())), lim)[0],
-                     "caught perturbations": "; ".join(caught)})
+                     "caught perturbations": "; ".join(caught), "allowance": m})
     t = pd.DataFrame(rows)
     t["chosen"] = False
     ok = t[t["held-out: false alarms at most"] <= TARGET_FALSE_ALARMS]
-    pick = (ok["caught"].idxmax() if len(ok)  # idxmax: the first, i.e. the smallest allowance
-            else t["held-out: false alarms at most"].idxmin())
+    if len(ok):
+        pick = ok.sort_values(["caught", "false alarms at most"],
+                              ascending=[False, True], kind="stable").index[0]
+    else:
+        pick = t["held-out: false alarms at most"].idxmin()
     t.loc[pick, "chosen"] = True
     return t
 
@@ -314,10 +325,10 @@ def check_power(work, out_dir, fingerprint: dict, pool_size: int = 60, grid_file
                      "of": len(ex)})
     options = paired_options(null, null_seeds, paired_tables, n_runs, grid["episodes"])
     best = options.loc[options["chosen"]].iloc[0]
-    limits = {**calibrate(null, n_runs, grid["episodes"], int(best["runs_max"])), "runs": n_runs,
-              "held_out_early_episode": int(best["held-out: early episode"]),
+    limits = {**calibrate(null, n_runs, grid["episodes"], best["allowance"]), "runs": n_runs,
+              "held_out_episodes": best["held-out: episodes"],
               "held_out_runs": int(best["held-out: runs"]),
-              "held_out_early": int(best["held-out: early"]),
+              "held_out_early": best["held-out: early"],
               "held_out_false_alarm_upper": float(best["held-out: false alarms at most"])}
     triples = [null_seeds[i:i + 3] for i in range(0, len(null_seeds) - 2, 3)]
     null_flagged = sum(not judge(null[null["seed"].isin(t)], limits)[0] for t in triples)
@@ -329,8 +340,9 @@ def check_power(work, out_dir, fingerprint: dict, pool_size: int = 60, grid_file
         "episodes_file": "quick-episodes.csv.gz"})
     for row in rows:
         pr = paired_tables[row["perturbation"]]
-        row.update({"paired: runs diverging early": int(
-                        (pr["diverge"] <= limits["early_episode"]).sum()),
+        row.update({"paired: runs diverging early": " + ".join(
+                        str(int((pr["diverge"] <= w["episode"]).sum()))
+                        for w in limits["windows"]),
                     "paired: largest loss difference": float(pr["loss_rel"].max()),
                     "paired: epsilon differs": int((~pr["epsilon"]).sum()),
                     "paired: caught": not judge(pr, limits)[0]})
@@ -365,6 +377,10 @@ def _episode(e) -> str:
     return "none did" if e is None else f"episode {e:g}"
 
 
+def _windows(ws) -> str:
+    return ", or ".join(f"more than {w['runs_max']} by episode {w['episode']}" for w in ws)
+
+
 def power_markdown(power: pd.DataFrame, s: dict) -> str:
     """``power.md``: both modes of the check on every perturbation, and what they rest on."""
     panel = power.iloc[1:]
@@ -373,6 +389,7 @@ def power_markdown(power: pd.DataFrame, s: dict) -> str:
     n_pa = int(rules["paired: caught"].sum())
     n_un = int(panel["statistical: caught"].sum())
     pa = s["paired"]
+    ws = pa["windows"]
     lines = [
         "# The CI check's power",
         "",
@@ -392,23 +409,24 @@ def power_markdown(power: pd.DataFrame, s: dict) -> str:
         "is its null model and passes by design, as another machine's runs must. A grid fails "
         "when an episode's epsilon differs from the reference's, when the loss of an episode "
         f"before the moves part differs by more than {pa['loss_rel_max']:.1e} relative, or when "
-        f"more than {pa['early_runs_max']} of its runs leave the reference's moves by episode "
-        f"{pa['early_episode']}.",
+        f"more of its runs leave the reference's moves than a window allows: {_windows(ws)}.",
         f"- **False alarms of the statistical mode**: the limits were set on {pa['null_runs']} "
         f"null runs (the reference step on seeds {', '.join(map(str, pa['null_seeds']))}, paired "
-        f"with the fused step's runs of the same seeds): {pa['null_early']} of them left the "
-        f"reference's moves by episode {pa['early_episode']} (median first divergence of those "
-        f"that did: {_episode(pa['null_diverge_median'])}; {pa['null_never_diverge']} never did "
-        f"in {s['episodes']} episodes), their largest loss difference was "
-        f"{pa['null_loss_rel_max']:.1e}. With each run diverging early at the one-sided 95 % "
-        f"upper bound of that rate ({pa['null_rate_upper']:.2%}), a grid of "
-        f"{pa['runs']} runs has more than "
-        f"{pa['early_runs_max']} such runs with probability at most "
-        f"**{pa['false_alarm_upper']:.3%}** (target 1 %). Of the {pa['null_grids']} null grids "
-        f"of three seeds, {pa['null_grids_flagged']} failed (in sample: they set the limits). "
-        f"Held out: the limit set on the first half of the null seeds (episode "
-        f"{pa['held_out_early_episode']}) let {pa['held_out_early']} of the other half's "
-        f"{pa['held_out_runs']} runs diverge early, a false-alarm bound of "
+        f"with the fused step's runs of the same seeds): "
+        + "; ".join(f"{w['null_early']} of them left the reference's moves by episode "
+                    f"{w['episode']} (one-sided 95 % upper bound of the rate "
+                    f"{w['null_rate_upper']:.2%}: a grid of {pa['runs']} runs has more than "
+                    f"{w['runs_max']} such runs with probability at most "
+                    f"{w['false_alarm_upper']:.3%})" for w in ws)
+        + f". Median first divergence of those that did: "
+        f"{_episode(pa['null_diverge_median'])}; {pa['null_never_diverge']} never did in "
+        f"{s['episodes']} episodes; their largest loss difference was "
+        f"{pa['null_loss_rel_max']:.1e}. The windows together (a union bound): false alarms at "
+        f"most **{pa['false_alarm_upper']:.3%}** (target 1 %). Of the {pa['null_grids']} null "
+        f"grids of three seeds, {pa['null_grids_flagged']} failed (in sample: they set the "
+        f"limits). Held out: the windows set on the first half of the null seeds (episodes "
+        f"{pa['held_out_episodes']}) let {pa['held_out_early']} of the other half's "
+        f"{pa['held_out_runs']} runs diverge within them, a false-alarm bound of "
         f"**{pa['held_out_false_alarm_upper']:.3%}** from runs that set nothing.",
         f"- **Unpaired numbers** (the fallback): caught {n_un} of {len(panel)}, with a number "
         f"outside `z` = {s['z']:.3f} standard errors or the omnibus above `q_max` = "
@@ -419,7 +437,7 @@ def power_markdown(power: pd.DataFrame, s: dict) -> str:
         f"alone: {s['false_alarms_disjoint']} alarms (exact one-sided 95 % upper bound "
         f"{binomial_upper(s['false_alarms_disjoint'], s['disjoint_triples']):.0%}).",
         "",
-        "| perturbation | exact: numbers differing | exact | paired: runs diverging early "
+        "| perturbation | exact: numbers differing | exact | paired: runs leaving by each window "
         "| paired: largest loss difference | paired: epsilon differs | statistical (paired) "
         "| unpaired: numbers outside | unpaired: omnibus | unpaired |",
         "|---|---|---|---|---|---|---|---|---|---|",
@@ -440,18 +458,20 @@ def power_markdown(power: pd.DataFrame, s: dict) -> str:
             f"{r['statistical: omnibus']:.3f} | {word(r['statistical: caught'], none)} |")
     o = s["paired_options"]
     lines += ["", "## How many early-diverging runs the paired test allows", "",
-              "Per allowance (`runs_max`): the limit episode set on all the null runs and its "
-              "false-alarm bound; set on half the null seeds and measured on the other half "
-              "(held out); and the changes of rule caught. The check uses the allowance that "
-              "catches the most among those whose held-out bound is within 1 %, the smallest "
-              "among ties (`raddqn.study.power.paired_options`): chosen on this panel, so the "
-              "power above is in sample for this one choice of seven.", "",
-              "| runs_max | early episode | false alarms at most | held out: episode | held out: "
+              "Per allowance (`runs_max`; two numbers: two windows, an early and a later one, "
+              "each set for half the false-alarm target): the windows' episodes set on all the "
+              "null runs and their false-alarm bound; set on half the null seeds and measured on "
+              "the other half (held out); and the changes of rule caught. The check uses the "
+              "allowance that catches the most among those whose held-out bound is within 1 %, "
+              "the smallest in-sample bound among ties "
+              "(`raddqn.study.power.paired_options`): chosen on this panel, so the power above "
+              f"is in sample for this one choice of {len(o)}.", "",
+              "| runs_max | episodes | false alarms at most | held out: episodes | held out: "
               "early runs | held out: false alarms at most | caught | unperturbed | chosen |",
               "|---|---|---|---|---|---|---|---|---|"]
     for r in o.to_dict("records"):
-        lines.append(f"| {r['runs_max']} | {r['early episode']} | "
-                     f"{r['false alarms at most']:.3%} | {r['held-out: early episode']} | "
+        lines.append(f"| {r['runs_max']} | {r['episodes']} | "
+                     f"{r['false alarms at most']:.3%} | {r['held-out: episodes']} | "
                      f"{r['held-out: early']} of {r['held-out: runs']} | "
                      f"{r['held-out: false alarms at most']:.3%} | {r['caught']} of {r['of']} | "
                      f"{'passes' if r['unperturbed passes'] else 'FAILS'} | "
