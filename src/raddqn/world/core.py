@@ -11,11 +11,13 @@ Rules:
 - After each move: the episode is won on entering the exit; otherwise it fails when the move
   counter exceeds ``max_moves`` (right after move 31 for 30) or when the new cell has no valid
   move (a dead end). The win test comes first, so reaching the exit on move 31 is a win.
-- Observation: one 0/1 plane of N x N per piece in the order player, goal, source 1..K,
-  flattened to (K + 2) N^2; planes are indexed ``y * N + x`` (N x M, ``y * N + x``, on a
-  rectangular floor of width N). Noise is supplied by the caller
-  (uniform in [0, 1/N) after every move in the release; none on the first observation), so the
-  dynamics hold no random state.
+- Observation (``observation="sources"``, the default, the paper's): one 0/1 plane of N x N
+  per piece in the order player, goal, source 1..K, flattened to (K + 2) N^2; planes are
+  indexed ``y * N + x`` (N x M, ``y * N + x``, on a rectangular floor of width N).
+  ``observation="planes"``: the :data:`PLANES`, six planes whatever the number of sources, so
+  that one network can play floors with different source counts (:func:`observation_planes`).
+  Noise is supplied by the caller (uniform in [0, 1/N) after every move in the release; none
+  on the first observation), so the dynamics hold no random state.
 """
 
 from __future__ import annotations
@@ -29,7 +31,8 @@ from .cases import Case
 from .reward import RewardConfig, exposure_field, reward_field
 
 __all__ = ["ACTIONS", "ACTION_NAMES", "GridBatch", "FAIL_NONE", "FAIL_MOVE_LIMIT", "FAIL_DEAD_END",
-           "render_ascii", "MAX_MOVES", "OBSERVATION_NOISE", "observation_size"]
+           "render_ascii", "MAX_MOVES", "OBSERVATION_NOISE", "OBSERVATIONS", "PLANES",
+           "observation_planes", "observation_size"]
 
 #: the move limit (the release's): an episode fails after move MAX_MOVES + 1 without reaching E
 MAX_MOVES = 30
@@ -48,10 +51,52 @@ ACTION_NAMES = ("up", "down", "left", "right", "up-right", "up-left", "down-righ
 FAIL_NONE, FAIL_MOVE_LIMIT, FAIL_DEAD_END = 0, 1, 2
 
 
-def observation_size(case: Case) -> int:
-    """Length of a case's flattened observation: (K + 2) planes of N x N (player, goal, the K
-    sources; N x M on a rectangle), the network's input width."""
+#: the observations: ``sources``, the paper's (K + 2) planes (player, goal, one per source),
+#: and ``planes``, the fixed :data:`PLANES`, the same number for any number of sources
+OBSERVATIONS = ("sources", "planes")
+#: the planes of ``observation="planes"``, in order (each N x M cells, ``y * N + x``):
+#: ``agent`` 1 on the agent's cell; ``exit`` 1 on E; ``walls`` 1 on a wall cell; ``sources``
+#: 1 on every source cell (all sources in one plane); ``visited`` 1 on each cell visited in
+#: this episode (S and the agent's cell included); ``exposure`` the floor's exposure field
+#: divided by its largest value over the passable cells (so in [0, 1]; 1 on a source cell,
+#: 0 on a wall cell; all 0 on a floor without sources)
+PLANES = ("agent", "exit", "walls", "sources", "visited", "exposure")
+
+
+def _check_observation(observation: str) -> None:
+    if observation not in OBSERVATIONS:
+        raise ValueError(f"observation must be one of {', '.join(OBSERVATIONS)}, got "
+                         f"{observation!r}")
+
+
+def observation_size(case: Case, observation: str = "sources") -> int:
+    """Length of a case's flattened observation, the network's input width: for ``sources``,
+    (K + 2) planes of N x N (player, goal, the K sources; N x M on a rectangle); for
+    ``planes``, the six :data:`PLANES`, 6 N^2 whatever K."""
+    _check_observation(observation)
+    if observation == "planes":
+        return len(PLANES) * case.n_cells
     return (case.n_sources + 2) * case.n_cells
+
+
+def observation_planes(case: Case) -> np.ndarray:
+    """``(len(PLANES), N*M)`` float64: the fixed planes of ``observation="planes"`` for a
+    floor with the agent nowhere and nothing visited (the ``agent`` and ``visited`` planes are
+    0; :meth:`GridBatch.observe` fills them)."""
+    planes = np.zeros((len(PLANES), case.n_cells))
+    at = {name: i for i, name in enumerate(PLANES)}
+    planes[at["exit"], case.cell(case.exit)] = 1
+    for w in case.walls:
+        planes[at["walls"], case.cell(w)] = 1
+    for s in case.sources:
+        planes[at["sources"], case.cell(s.pos)] = 1
+    passable = case.passable().ravel()
+    expo = exposure_field(case).ravel()  # Gamma cancels in the normalisation
+    top = expo[passable].max() if passable.any() else 0.0
+    planes[at["exposure"]] = np.where(passable, expo / top if top > 0 else 0.0, 0.0)
+    for s in case.sources:
+        planes[at["exposure"], case.cell(s.pos)] = 1
+    return planes
 
 
 def neighbour_table(n: int, m: int | None = None) -> np.ndarray:
@@ -69,7 +114,7 @@ def neighbour_table(n: int, m: int | None = None) -> np.ndarray:
 
 class GridBatch:
     """R floors of the same shape and source count (cases may differ run by run; walls
-    too)."""
+    too). With ``observation="planes"`` (:data:`PLANES`) the source counts may differ."""
 
     def __init__(
         self,
@@ -78,16 +123,22 @@ class GridBatch:
         max_moves: int = MAX_MOVES,
         device: str | torch.device = "cpu",
         dtype: torch.dtype = torch.float32,
+        observation: str = "sources",
     ):
         if not cases:
             raise ValueError("GridBatch needs at least one case")
+        _check_observation(observation)
         n, m, k = cases[0].width, cases[0].height, cases[0].n_sources
-        if any((c.width, c.height, c.n_sources) != (n, m, k) for c in cases):
+        if any((c.width, c.height) != (n, m) for c in cases):
             raise ValueError("all cases of a batch need the same grid size and source count")
+        if observation == "sources" and any(c.n_sources != k for c in cases):
+            raise ValueError("all cases of a batch need the same grid size and source count "
+                             "(or observation='planes')")
         reward = reward or RewardConfig()
         self.cases, self.reward_cfg, self.max_moves = list(cases), reward, max_moves
         self.R, self.N, self.K, self.C = len(cases), n, k, n * m
-        self.obs_dim = observation_size(cases[0])
+        self.observation = observation
+        self.obs_dim = observation_size(cases[0], observation)
         self.device, self.dtype = torch.device(device), dtype
         dev = self.device
 
@@ -109,12 +160,16 @@ class GridBatch:
                                               dtype=dtype, device=dev)
         self.start = torch.tensor([c.cell(c.start) for c in cases], device=dev)
         self.exit = torch.tensor([c.cell(c.exit) for c in cases], device=dev)
-        base = torch.zeros(self.R, k + 2, self.C, dtype=dtype, device=dev)
         rows = torch.arange(self.R, device=dev)
-        base[rows, 1, self.exit] = 1
-        for i in range(k):
-            src = torch.tensor([c.cell(c.sources[i].pos) for c in cases], device=dev)
-            base[rows, 2 + i, src] = 1
+        if observation == "planes":
+            base = torch.as_tensor(np.stack([observation_planes(c) for c in cases]),
+                                   dtype=dtype, device=dev)
+        else:
+            base = torch.zeros(self.R, k + 2, self.C, dtype=dtype, device=dev)
+            base[rows, 1, self.exit] = 1
+            for i in range(k):
+                src = torch.tensor([c.cell(c.sources[i].pos) for c in cases], device=dev)
+                base[rows, 2 + i, src] = 1
         self.base_obs = base.reshape(self.R, self.obs_dim)
         self._rows = rows
         self._one = torch.ones((), dtype=dtype, device=dev)
@@ -161,7 +216,11 @@ class GridBatch:
     def observe(self, noise: torch.Tensor | None = None) -> torch.Tensor:
         """``(R, obs_dim)`` observation of the current state, plus ``noise`` if given."""
         obs = self.base_obs.clone() if noise is None else self.base_obs + noise
-        return obs.index_put_((self._rows, self.pos), self._one, accumulate=True)
+        obs = obs.index_put_((self._rows, self.pos), self._one, accumulate=True)
+        if self.observation == "planes":  # the visited plane, after the agent's
+            at = PLANES.index("visited") * self.C
+            obs[:, at:at + self.C] += self.visited.to(self.dtype)
+        return obs
 
     def step(self, actions: torch.Tensor):
         """Move every run by its (valid) action.
