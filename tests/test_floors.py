@@ -204,3 +204,28 @@ def test_raddqn_train_on_a_floor_file(tmp_path, capsys):
     assert info["case"]["walls"][0] == [6, 0] and info["case"]["size"] == [12, 10]
     g = json.loads((out / "greedy.json").read_text())
     assert recompute_greedy(out) == g  # the run's floor is read back from run.json
+
+
+@pytest.mark.parametrize("step", ["reference", "fused"])
+@pytest.mark.parametrize("family, seed", [("rooms-16", 8), ("maze-24", 2)])
+def test_raddqn_train_on_a_generated_16_and_24_floor_file(family, seed, step, tmp_path):
+    import json
+
+    from raddqn.cli.floors import floor_yaml
+    from raddqn.world.families import draw_floor, family_of
+
+    if step == "fused" and fused_step_problem(Hyper(), "cpu") is not None:
+        pytest.skip(fused_step_problem(Hyper(), "cpu"))
+    floor = tmp_path / "floor.yaml"
+    floor.write_text(floor_yaml(draw_floor(family_of(family), seed)[0]))
+    case = load_floor(floor)
+    out = tmp_path / "run"
+    assert main(["train", "--floor", str(floor), "--exploration", "partial", "--sync",
+                 "improvised", "--seed", "1", "--out", str(out), "--episodes", "3", "--quiet",
+                 "--step", step]) == 0
+    info = json.loads((out / "run.json").read_text())
+    assert info["hyper"]["max_moves"] == case.max_moves == 3 * case.width
+    assert info["case"]["grid_size"] == case.width and info["step"] == step
+    assert info["status"] == "complete" and info["episodes"] == 3
+    assert info["case"]["walls"] == [list(w) for w in sorted(case.walls)]
+    assert (out / "greedy.json").exists()
