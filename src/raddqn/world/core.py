@@ -79,10 +79,11 @@ def observation_size(case: Case, observation: str = "sources") -> int:
     return (case.n_sources + 2) * case.n_cells
 
 
-def observation_planes(case: Case) -> np.ndarray:
+def observation_planes(case: Case, exposure: np.ndarray | None = None) -> np.ndarray:
     """``(len(PLANES), N*M)`` float64: the fixed planes of ``observation="planes"`` for a
     floor with the agent nowhere and nothing visited (the ``agent`` and ``visited`` planes are
-    0; :meth:`GridBatch.observe` fills them)."""
+    0; :meth:`GridBatch.observe` fills them). ``exposure``: the floor's exposure field if
+    already computed (for any Gamma, which the normalisation cancels)."""
     planes = np.zeros((len(PLANES), case.n_cells))
     at = {name: i for i, name in enumerate(PLANES)}
     planes[at["exit"], case.cell(case.exit)] = 1
@@ -91,7 +92,7 @@ def observation_planes(case: Case) -> np.ndarray:
     for s in case.sources:
         planes[at["sources"], case.cell(s.pos)] = 1
     passable = case.passable().ravel()
-    expo = exposure_field(case).ravel()  # Gamma cancels in the normalisation
+    expo = (exposure_field(case) if exposure is None else exposure).ravel()
     top = expo[passable].max() if passable.any() else 0.0
     planes[at["exposure"]] = np.where(passable, expo / top if top > 0 else 0.0, 0.0)
     for s in case.sources:
@@ -162,7 +163,8 @@ class GridBatch:
         self.exit = torch.tensor([c.cell(c.exit) for c in cases], device=dev)
         rows = torch.arange(self.R, device=dev)
         if observation == "planes":
-            base = torch.as_tensor(np.stack([observation_planes(c) for c in cases]),
+            base = torch.as_tensor(np.stack([observation_planes(c, e) for c, e in
+                                             zip(cases, expo, strict=True)]),
                                    dtype=dtype, device=dev)
         else:
             base = torch.zeros(self.R, k + 2, self.C, dtype=dtype, device=dev)
