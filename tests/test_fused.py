@@ -19,6 +19,8 @@ from raddqn.agent.hyper import LOG_COLUMN, VARIANTS, Hyper, RunSpec
 from raddqn.agent.runner import train_runs
 from raddqn.agent.train import Trainer
 from raddqn.cli.floors import floor_yaml
+from raddqn.world.cases import get_case
+from raddqn.world.core import PLANES, observation_size
 from raddqn.world.families import draw_floor, family_of
 from raddqn.world.floors import load_floor
 
@@ -57,23 +59,56 @@ def test_with_a_frozen_network_the_steps_agree_move_for_move(hyper):
         assert logs[:, C[k]].sum() > 0, k  # every rule really acted
 
 
-@pytest.mark.parametrize("family, seed", [("rooms-16", 3), ("maze-24", 5)])
+def test_with_a_frozen_network_the_steps_agree_with_the_planes_observation():
+    """The same with ``observation="planes"`` (raddqn.world.core.PLANES), on paper cases of
+    two and three sources in one batch: one input size (6 x 100) for both, and the fused step
+    adds the visited plane after every move and at every reset as the core does (without it
+    the moves part within the first episodes)."""
+    h = Hyper(episodes=100, lr=0.0, observation="planes")
+    specs = [RunSpec("case1", "restricted", "vanilla", 3007),
+             RunSpec("case3", "partial", "improvised", 2111),
+             RunSpec("case2", "vanilla", "improvised", 5)]
+    assert len({get_case(s.case).n_sources for s in specs}) == 2
+    ref, fus = Trainer(specs, h), fused.FusedTrainer(specs, h)
+    assert ref.D == fus.D == len(PLANES) * 100
+    for tr in (ref, fus):
+        while not tr.finished:
+            tr.tick()
+    exact = [C[k] for k in C if k not in ("loss_sum", "discounted_return")]
+    for r in range(len(specs)):
+        a, b = ref.results[r], fus.results[r]
+        assert np.array_equal(a.codes, b.codes)
+        assert np.array_equal(a.logs[:, exact], b.logs[:, exact])
+        assert np.allclose(a.logs, b.logs, rtol=1e-5, atol=1e-9)
+        assert a.params["0.weight"].shape == (200, 600)
+    logs = np.concatenate([ref.results[r].logs for r in range(len(specs))])
+    for k in ("sync_fast", "sync_slow", "sync_regular", "n_converted", "win"):
+        assert logs[:, C[k]].sum() > 0, k  # every rule really acted
+
+
+@pytest.mark.parametrize("family, seed, observation", [("rooms-16", 3, "sources"),
+                                                       ("maze-24", 5, "sources"),
+                                                       ("rooms-16", 3, "planes")])
 def test_with_a_frozen_network_the_steps_agree_on_a_generated_floor_file(family, seed,
+                                                                         observation,
                                                                          tmp_path):
     """The same on floors beyond the paper's, read from a floor file: 16 x 16 rooms and a
     24 x 24 maze with walls and shielding, their own move caps (48, 72) and wider inputs; a
     small memory that wraps and frequent target updates, so that every part of the tick runs
-    on them. (The frozen nets seldom win there, so Algorithm 2's fast and slow rules need not
-    act: the paper's floors above check those.)"""
+    on them (the rooms also with ``observation="planes"``, walls and exposure planes
+    included). (The frozen nets seldom win there, so Algorithm 2's fast and slow rules need
+    not act: the paper's floors above check those.)"""
     path = tmp_path / f"{family}.yaml"
     path.write_text(floor_yaml(draw_floor(family_of(family), seed)[0]))
     case = load_floor(path)
     assert case.walls and case.transmission is not None and case.width == int(family[-2:])
-    h = Hyper(episodes=20, lr=0.0, max_moves=case.max_moves, replay_size=120, sync_every=50)
+    h = Hyper(episodes=20 if observation == "sources" else 30, lr=0.0,
+              max_moves=case.max_moves, replay_size=120, sync_every=50, observation=observation)
     specs = [RunSpec(case, "restricted", "vanilla", 3007),
              RunSpec(case, "partial", "improvised", 2111)]
     ref, fus = Trainer(specs, h), fused.FusedTrainer(specs, h)
-    assert ref.D == (case.n_sources + 2) * case.n_cells
+    assert ref.D == observation_size(case, observation) == (
+        (case.n_sources + 2) if observation == "sources" else len(PLANES)) * case.n_cells
     for tr in (ref, fus):
         while not tr.finished:
             tr.tick()
@@ -81,7 +116,7 @@ def test_with_a_frozen_network_the_steps_agree_on_a_generated_floor_file(family,
     walls = {case.cell(w) for w in case.walls}
     for r in range(len(specs)):
         a, b = ref.results[r], fus.results[r]
-        assert a.moves > 200 and len(a.logs) == 20  # the memory of 120 wraps
+        assert a.moves > 200 and len(a.logs) == h.episodes  # the memory of 120 wraps
         assert np.array_equal(a.codes, b.codes)
         assert np.array_equal(a.logs[:, exact], b.logs[:, exact])
         assert np.allclose(a.logs, b.logs, rtol=1e-5, atol=1e-9)

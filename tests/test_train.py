@@ -238,3 +238,38 @@ def test_learning_check_case1_restricted(step):
     learned, frozen = score(1e-3), score(0.0)
     assert learned[0] > 0.8 and learned[1] == 4
     assert frozen[1] <= 2 and frozen[0] < learned[0] - 0.3
+
+
+@BOTH_STEPS
+def test_the_planes_observation_trains_one_input_size_for_any_source_count(tmp_path, step):
+    """``Hyper(observation="planes")``: runs on floors of two and three sources train in one
+    batch with networks of one input size (6 N^2), their files record the observation, their
+    greedy walks (and ``regreedy``) see the planes, and a network trained on one floor plays
+    the other; the default observation leaves ``run.json``'s hyperparameters as they were."""
+    from raddqn.agent.greedy import regreedy
+    from raddqn.world.core import PLANES
+
+    h = Hyper(episodes=6, observation="planes")
+    specs = [RunSpec("case1", "restricted", "vanilla", 3), RunSpec("case3", "partial",
+                                                                   "improvised", 4)]
+    assert get_case("case1").n_sources != get_case("case3").n_sources
+    dirs = [tmp_path / "a", tmp_path / "b"]
+    res = train_runs(specs, h, out_dirs=dirs, step=step)
+    for r, d in zip(res, dirs, strict=True):
+        assert r.status == "complete" and len(r.logs) == 6
+        assert r.params["0.weight"].shape == (200, len(PLANES) * 100)
+        info = json.loads((d / "run.json").read_text())
+        assert info["hyper"]["observation"] == "planes" and info["batch_runs"] == 2
+        assert Hyper.from_dict(info["hyper"]) == h
+        g = json.loads((d / "greedy.json").read_text())
+        assert regreedy(d) == g
+    path, _, _ = greedy_path(res[0].params, get_case("case3"), h)  # case1's net on case3
+    assert path[0] == get_case("case3").start
+    with pytest.raises(RuntimeError, match="size mismatch|shapes cannot be multiplied"):
+        greedy_path(res[0].params, get_case("case3"))  # the paper's observation: 500 wide
+
+    train_runs([specs[0]], Hyper(episodes=2), out_dirs=[tmp_path / "c"], step=step)
+    info = json.loads((tmp_path / "c" / "run.json").read_text())
+    assert "observation" not in info["hyper"] and "observation" not in Hyper().to_dict()
+    with pytest.raises(ValueError, match="observation must be one of sources, planes"):
+        Hyper(observation="pixels")

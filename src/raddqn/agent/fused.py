@@ -44,6 +44,7 @@ from pathlib import Path
 
 import torch
 
+from ..world.core import PLANES
 from .compiler import find_compiler, version_output
 from .hyper import LOG_COLUMN, Hyper
 from .replay import key_dtype
@@ -75,7 +76,7 @@ class _Batch(ctypes.Structure):
         *[(n, _I) for n in ("R", "D", "H1", "H2", "C", "M", "B", "T", "NLOG", "threads")],
         ("psize", _I * 6),
         *[(n, _I) for n in ("key64", "noise", "peek_release", "max_moves", "episodes",
-                            "win_history_clean", "pr_min_episodes", "pr_window",
+                            "win_history_clean", "visited_at", "pr_min_episodes", "pr_window",
                             "improv_min_episodes", "improv_min_wins", "improv_last_wins",
                             "improv_exclude_last", "c_return", "c_disc_return")],
         ("c_type", _I * 3),
@@ -332,6 +333,9 @@ class FusedTrainer(Trainer):
         b.key64 = key_dtype(h.replay_size) == torch.int64
         b.noise, b.peek_release, b.max_moves = h.noise, h.peek_test == "release", h.max_moves
         b.episodes, b.win_history_clean = h.episodes, h.win_history == "clean"
+        # observation "planes": where its visited plane starts (raddqn.world.core.PLANES)
+        b.visited_at = (PLANES.index("visited") * env.C if env.observation == "planes"
+                        else -1)
         b.pr_min_episodes, b.pr_window, b.pr_threshold = (h.pr_min_episodes, h.pr_window,
                                                           h.pr_threshold)
         b.improv_min_episodes, b.improv_min_wins = h.improv_min_episodes, h.improv_min_wins

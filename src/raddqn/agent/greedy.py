@@ -42,7 +42,7 @@ def greedy_path(params: dict[str, torch.Tensor], case: Case, hyper: Hyper | None
     if observation not in GREEDY_OBSERVATIONS:
         raise ValueError(f"observation must be one of {GREEDY_OBSERVATIONS}, got {observation!r}")
     h = hyper or Hyper()
-    env = GridBatch([case], h.reward_config(), h.max_moves)
+    env = GridBatch([case], h.reward_config(), h.max_moves, observation=h.observation)
     W = [params[k].double() for k in STATE_DICT_NAMES]
     path, rewards = [case.start], []
     x = env.observe()[0].double()  # the first observation of an episode is noise-free
@@ -104,7 +104,7 @@ def recompute_greedy(directory) -> dict:
     except Exception as e:  # a truncated or foreign file: zip, pickle or torch errors alike
         raise ValueError(f"{model_p}: not a readable model ({type(e).__name__}: "
                          f"{str(e).splitlines()[0] if str(e) else 'no detail'})") from None
-    problem = state_dict_problem(params, observation_size(case), h.hidden)
+    problem = state_dict_problem(params, observation_size(case, h.observation), h.hidden)
     if problem:
         raise ValueError(f"{model_p}: not this run's network: {problem}")
     return greedy_summary(params, case, h, seed=seed)

@@ -20,7 +20,7 @@ from dataclasses import asdict, dataclass, fields
 from typing import TYPE_CHECKING
 
 from ..world.cases import Case
-from ..world.core import MAX_MOVES, OBSERVATION_NOISE
+from ..world.core import MAX_MOVES, OBSERVATION_NOISE, OBSERVATIONS
 from ..world.ground_truth import OBJECTIVE_FIELDS
 from ..world.reward import GAMMA, RewardConfig
 from .run_id import run_name, variant_name
@@ -63,6 +63,10 @@ def variant_label(variant: tuple[str, str], style: str = "plain") -> str:
     return f"exp$_{{{e}}}$ {amp} S$_{{{s}}}$"
 
 
+#: fields added after runs were published: :meth:`Hyper.to_dict` leaves them out at their default
+OMITTED_AT_DEFAULT = ("observation",)
+
+
 @dataclass(frozen=True)
 class Hyper:
     """Hyperparameters; the defaults are the paper's Table I and the release's choices."""
@@ -97,6 +101,11 @@ class Hyper:
     adam_betas: tuple[float, float] = (0.9, 0.999)
     adam_eps: float = 1e-8
     chunk: int = 128  #: ticks per refill of each run's random streams (part of the stream)
+    #: what the network sees (raddqn.world.core.OBSERVATIONS): "sources", the paper's (K + 2)
+    #: planes, or "planes", the six fixed planes of raddqn.world.core.PLANES whatever the
+    #: number of sources (one network for floors of different source counts). Left out of
+    #: to_dict() at its default, so that runs of the paper's observation write the same files
+    observation: str = "sources"
 
     def __post_init__(self):
         for f in fields(self):
@@ -133,6 +142,9 @@ class Hyper:
         if self.win_history not in WIN_HISTORIES:
             raise ValueError(f"win_history must be one of {WIN_HISTORIES}, got "
                              f"{self.win_history!r}")
+        if self.observation not in OBSERVATIONS:
+            raise ValueError(f"observation must be one of {', '.join(OBSERVATIONS)}, got "
+                             f"{self.observation!r}")
         RewardConfig(self.reward_mode, self.reward_n)  # validates both
 
     @property
@@ -147,8 +159,14 @@ class Hyper:
         return {k: getattr(self, k) for k in OBJECTIVE_FIELDS}
 
     def to_dict(self) -> dict:
+        """The fields as JSON values; the fields of :data:`OMITTED_AT_DEFAULT` only where they
+        differ from their default (a run's ``run.json`` and checkpoint identity stay those of
+        the runs before the field existed)."""
         d = asdict(self)
         d["hidden"], d["adam_betas"] = list(self.hidden), list(self.adam_betas)
+        for k in OMITTED_AT_DEFAULT:
+            if d[k] == Hyper.__dataclass_fields__[k].default:
+                del d[k]
         return d
 
     @classmethod

@@ -69,7 +69,7 @@ def train_runs(
     ident = [_identity(s, c, h, step) for s, c in zip(specs, cases, strict=True)]
     states = _resumable(out_dirs, ident)
     out: dict[int, RunResult] = {}
-    for members in _batches(states, cases):
+    for members in _batches(states, cases, h.observation):
         t0 = time.perf_counter()  # the batch's wall time counts its trainer's set-up
         tr = trainer_class([RunSpec(cases[i], specs[i].exploration, specs[i].sync, specs[i].seed)
                             for i in members], h, device=device)
@@ -93,15 +93,16 @@ def _resumable(out_dirs: Sequence | None, ident: list[str]) -> list[dict | None]
     return states
 
 
-def _batches(states: list[dict | None], cases: list[Case]) -> list[list[int]]:
+def _batches(states: list[dict | None], cases: list[Case],
+             observation: str = "sources") -> list[list[int]]:
     """The runs (indices) of each batch: one trainer per floor shape (its tensors have one
-    input size) and resume tick; a run's numbers do not depend on its batch, so the split
-    changes none of them, and with the fused step a batch costs the sum of its runs' moves
-    whatever their mix."""
+    input size: grid size, and source count for the ``sources`` observation) and resume tick;
+    a run's numbers do not depend on its batch, so the split changes none of them, and with
+    the fused step a batch costs the sum of its runs' moves whatever their mix."""
     groups: dict[tuple[int, int, int, int], list[int]] = {}
     for i, st in enumerate(states):
         key = (-1 if st is None else int(st["scalars"][0]), cases[i].width, cases[i].height,
-               cases[i].n_sources)
+               cases[i].n_sources if observation == "sources" else 0)
         groups.setdefault(key, []).append(i)
     return [members for _key, members in sorted(groups.items())]
 

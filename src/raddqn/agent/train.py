@@ -77,7 +77,10 @@ class Trainer:
         if len(self.specs) == 1 and self.ghosts:
             self.lane_run = [0, -1]
         lane_cases = [self.cases[max(r, 0)] for r in self.lane_run]
-        self.env = GridBatch(lane_cases, h.reward_config(), h.max_moves, dev, dt)
+        # the network's input: the paper's per-source planes or the fixed planes
+        # (h.observation; raddqn.world.core.observation_size)
+        self.env = GridBatch(lane_cases, h.reward_config(), h.max_moves, dev, dt,
+                             observation=h.observation)
         if not bool(self.env.mask.any(1).all()):
             raise ValueError("the start cell has no valid move")
         R, D = self.env.R, self.env.obs_dim

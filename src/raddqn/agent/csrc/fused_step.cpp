@@ -199,6 +199,9 @@ struct Batch {
   int64_t R, D, H1, H2, C, M, B, T, NLOG, threads;
   int64_t psize[6];  // floats per run of each parameter tensor (raddqn.agent.qnet.MLP.shapes)
   int64_t key64, noise, peek_release, max_moves, episodes, win_history_clean;
+  // observation "planes" (raddqn.world.core.PLANES): the offset of the visited plane in an
+  // observation, which adds 1 on each visited cell; -1: no such plane ("sources")
+  int64_t visited_at;
   int64_t pr_min_episodes, pr_window, improv_min_episodes, improv_min_wins, improv_last_wins,
       improv_exclude_last;
   // log columns (raddqn.agent.hyper.LOG_COLUMN)
@@ -273,8 +276,8 @@ int64_t raddqn_batch_size() { return sizeof(Batch); }
 // by field: name, offset and size of each (raddqn_batch_layout).
 #define RADDQN_BATCH_FIELDS(X)                                                                \
   X(R) X(D) X(H1) X(H2) X(C) X(M) X(B) X(T) X(NLOG) X(threads) X(psize) X(key64) X(noise)      \
-  X(peek_release) X(max_moves) X(episodes) X(win_history_clean) X(pr_min_episodes)             \
-  X(pr_window) X(improv_min_episodes) X(improv_min_wins) X(improv_last_wins)                   \
+  X(peek_release) X(max_moves) X(episodes) X(win_history_clean) X(visited_at)                 \
+  X(pr_min_episodes) X(pr_window) X(improv_min_episodes) X(improv_min_wins) X(improv_last_wins) \
   X(improv_exclude_last) X(c_return) X(c_disc_return) X(c_type) X(c_loss_sum) X(c_loss_count)  \
   X(c_sync_regular) X(c_sync_fast) X(c_sync_slow) X(gamma) X(slope) X(lr) X(beta1) X(beta2)    \
   X(adam_eps) X(sync_every) X(slowness) X(eps_min) X(eps_decay) X(pr_threshold) X(c_steps)     \
@@ -490,6 +493,15 @@ struct Tick {
   double step;  // Adam's step count after this move's update
 };
 
+// The visited plane of observation "planes" (raddqn.world.core.GridBatch.observe: after the
+// agent's 1, it adds 1 on each visited cell; adding its 0 elsewhere changes no bits).
+inline void add_visited(const Batch& b, const bool* vis, float* obs) {
+  if (b.visited_at < 0) return;
+  float* plane = obs + b.visited_at;
+  for (int64_t c = 0; c < b.C; c++)
+    if (vis[c]) plane[c] += 1.f;
+}
+
 // One run's move (raddqn.agent.train.Trainer.tick, steps 1 to 5); returns whether the episode ended.
 bool run_move(const Batch& b, const Tick& tk, int64_t lane, Scratch& s, Clock& clock,
               bool& won_out) {
@@ -573,6 +585,7 @@ bool run_move(const Batch& b, const Tick& tk, int64_t lane, Scratch& s, Clock& c
     std::memcpy(s2, base, D * sizeof(float));
   }
   s2[cell] += 1.f;
+  add_visited(b, vis, s2);
   float* slot = ARQ + p * S_FIELDS;
   slot[S_ACTION] = (float)action;
   slot[S_REWARD] = r;
@@ -804,6 +817,7 @@ bool end_episode(const Batch& b, int64_t lane, bool won) {
   float* obs = b.obs + lane * b.D;
   std::memcpy(obs, b.base_obs + lane * b.D, b.D * sizeof(float));
   obs[start] += 1.f;
+  add_visited(b, vis, obs);
   return b.ep[lane] >= b.episodes || b.bad[lane];
 }
 
