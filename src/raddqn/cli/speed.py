@@ -95,7 +95,7 @@ def _row(name, specs, h, device, cases_path, peak, step="auto") -> Row:
     _sync(device)
     wall = time.perf_counter() - t
     moves = sum(r.moves for r in res)
-    d_in = observation_size(res[0].case)
+    d_in = observation_size(res[0].case, h.observation)
     flops = sum(matmul_flops(r.moves, d_in, h) for r in res)
     ticks = max(r.moves for r in res)
     return Row(name, len(specs), wall, wall / len(specs), moves, moves / wall,
