@@ -9,7 +9,8 @@
 #   snakemake --cores 2 --profile profiles/published all   every figure and table from the
 #                                                  committed bundle paper_figures/data, no training
 #
-# Stages, one file each under rules/: ground_truth, train, aggregate, tables, figures, check.
+# Stages, one file each under rules/: ground_truth, train, aggregate, tables, figures, check,
+# floors (the generated families' test floors and their ground truths: floors_ground_truth).
 # Every option lives in config/config.yaml, validated by config/schema.yaml before any job.
 
 from snakemake.utils import min_version
@@ -27,6 +28,7 @@ include: "rules/aggregate.smk"
 include: "rules/tables.smk"
 include: "rules/check.smk"
 include: "rules/figures.smk"
+include: "rules/floors.smk"
 
 
 report: "report/workflow.rst"

@@ -20,6 +20,8 @@ try:
     from raddqn.agent.run_id import RUN_PATTERN, run_name, variant_name
     from raddqn.study.defaults import extra_seeds, workflow_defaults
     from raddqn.world.core import MAX_MOVES
+    from raddqn.world.families import load_families, split_seeds
+    from raddqn.study.scaling import FIGURE as SCALING_FIGURE, TIMINGS as SCALING_TIMINGS
 except ImportError as e:
     sys.exit(f"config error: the workflow needs the raddqn package importable ({e}); "
              "install it with `pip install -e .` in the environment that runs snakemake")
@@ -255,6 +257,10 @@ def set_flags(case):
                     for k, v in sorted(h.items()))
 
 
+# the generated families' test floors (rules/floors.smk): the shipped table and manifest
+FAMILIES = list(load_families())
+TEST_FLOORS = {f: split_seeds(f, "test") for f in FAMILIES}
+
 ALL_TARGETS = [
     *([] if PUBLISHED else [p for c in CASES for p in case_runs(c, ["run.json"])]),
     f"{ROOT}/summary/runs.csv",
@@ -262,6 +268,9 @@ ALL_TARGETS = [
     f"{TABLES}/paper_comparison.md",
     f"{ROOT}/report/fidelity.csv",
     f"{ROOT}/report/config.yaml",
+    # the ground truth's cost against the floor's size, from the committed timings
+    f"{FIGURES_DIR}/{SCALING_FIGURE}.png",
+    f"{FIGURES_DIR}/source_data/{SCALING_FIGURE}.csv.gz",
 ]
 
 

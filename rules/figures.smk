@@ -32,3 +32,29 @@ rule figure:
         "--data {output.data} "
         "--window {params.window} --variant {params.variant} "
         "--cases {params.cases} > {log} 2>&1"
+
+
+rule scaling_figure:
+    # the ground truth's cost against the floor's size (raddqn.study.scaling), drawn from the
+    # committed timings; measure them again with `raddqn scaling measure --out TIMINGS`
+    input:
+        SCALING_TIMINGS,
+    output:
+        png=report(f"{FIGURES_DIR}/{SCALING_FIGURE}.png", caption="../report/figure.rst",
+                   category="Figures", labels={"figure": SCALING_FIGURE}),
+        data=f"{FIGURES_DIR}/source_data/{SCALING_FIGURE}.csv.gz",
+    log:
+        f"{ROOT}/logs/figures/{SCALING_FIGURE}.log",
+    threads: 1
+    resources:
+        cpus=1,
+        mem_mb=1000,
+        runtime=5,
+    conda:
+        "../envs/raddqn.yaml"
+    params:
+        caption="The ground truth's wall time against the floor's size: Dijkstra, the tied "
+        "paths and the certified optimum on open N x N floors, log-log, with fitted power laws.",
+    shell:
+        "raddqn scaling figure --timings {input} --out {output.png} --data {output.data} "
+        "> {log} 2>&1"

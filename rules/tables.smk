@@ -43,6 +43,7 @@ rule paper_comparison:
         table=f"{TABLES}/table2.csv",
         paper="config/paper/table2.csv",
         ground_truth=[case_ground_truth(c) for c in CASES],
+        scaling=SCALING_TIMINGS,
     output:
         report(f"{TABLES}/paper_comparison.md", caption="../report/paper_comparison.rst",
                category="Paper comparison"),
@@ -67,7 +68,8 @@ rule paper_comparison:
         "--effect-interval {params.i[effect_method]} --confidence {params.i[confidence]} "
         "--resamples {params.i[resamples]} --seed {params.i[seed]} "
         "--stability-level {params.st[level]} --stability-resamples {params.st[resamples]} "
-        "--stability-seed {params.st[seed]} --cases {params.cases} --out {output} > {log} 2>&1"
+        "--stability-seed {params.st[seed]} --scaling {input.scaling} --cases {params.cases} "
+        "--out {output} > {log} 2>&1"
 
 
 rule fidelity_table:

@@ -216,7 +216,7 @@ def test_every_figure_writes_its_source_data(tree, tmp_path):
 def _workflow(tmp_path, bundle):
     for name in ("Snakefile",):
         shutil.copy(REPO / name, tmp_path / name)
-    for name in ("rules", "config", "profiles", "report", "envs"):
+    for name in ("rules", "config", "profiles", "report", "envs", "paper_figures/timings"):
         shutil.copytree(REPO / name, tmp_path / name)
     shutil.copytree(bundle, tmp_path / "data")
     return tmp_path
@@ -238,8 +238,8 @@ def test_the_published_profile_draws_from_the_bundle_and_trains_nothing(bundle, 
     p = _smk(wf, "-n", "all")
     assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
     jobs = set(re.findall(r"^rule (\w+):", p.stdout, flags=re.M))
-    assert jobs == {"figure", "summarize", "table2", "paper_comparison", "fidelity_table",
-                    "effective_config", "all"}, jobs
+    assert jobs == {"figure", "scaling_figure", "summarize", "table2", "paper_comparison",
+                    "fidelity_table", "effective_config", "all"}, jobs
     p = _smk(wf, "figs/fig3_two_sources.png", "figs/tables/table2.md")
     assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
     assert (wf / "figs/fig3_two_sources.png").exists()

@@ -469,3 +469,29 @@ def test_the_document_prints_inconclusive_verdicts_with_their_stability():
     # every reward per step 0: every comparison ties, in every resample
     assert ("| Restricted and partially restricted exploration beat vanilla in every case | "
             "**does not hold** | 100% of 200 resamples agree | Table II") in text
+
+
+def test_the_ground_truths_timings_judge_the_introductions_claim_in_its_own_row():
+    from raddqn.study.scaling import CLAIM
+
+    runs = _runs("case3", mean_reward_per_step={v: [0.1 * k - 0.01, 0.1 * k, 0.1 * k + 0.01]
+                                               for k, v in enumerate(VARIANTS)})
+    t = table2(runs, "mean_reward_per_step", ["case3"], resamples=200)
+    paper = pd.DataFrame({"case": "case3", "exploration": [e for e, _ in VARIANTS],
+                          "sync": [s for _, s in VARIANTS], "value": "0.10",
+                          "paper_dnc": False, "paper": 0.1})
+
+    def timings(seconds_of):
+        return pd.DataFrame([{"part": "dijkstra", "n": n, "grid_points": n * n,
+                              "seconds": seconds_of(n * n), "machine": "a test machine"}
+                             for n in (10, 16, 24, 32, 48, 64)])
+
+    def row(text):
+        return [ln for ln in text.splitlines() if ln.startswith(f"| {CLAIM} |")]
+
+    assert row(paper_comparison(runs, t, paper, {}, 0.95, resamples=200)) == []
+    for shape, want in ((lambda p: 1e-6 * p ** 1.1, "does not hold"),
+                        (lambda p: 1e-3 * np.exp(p / 1000), "holds")):
+        (r,) = row(paper_comparison(runs, t, paper, {}, 0.95, resamples=200,
+                                    scaling=timings(shape)))
+        assert f"| **{want}** |" in r and "a test machine" in r and "no seeds" in r

@@ -325,6 +325,42 @@ def test_optimum_out_of_budget_is_reported_honestly():
     assert full["discounted_return"] <= o["upper_bound"]
 
 
+@pytest.mark.parametrize("budget", [2, 5, 20, 60, 200])
+def test_a_stopped_search_brackets_the_optimum(budget):
+    # on the hot-exit floor (branch and bound needed), each node budget stops the search
+    # with a best path, an upper bound from the prefixes left open (never above the DP's) and
+    # a gap; the certified optimum lies within
+    full = optimum(LINGER)
+    o = optimum(LINGER, node_budget=budget)
+    assert full["certified"] and full["nodes"] > 200 and "gap" not in full
+    assert not o["certified"] and o["stopped"] == f"node budget {budget}"
+    assert o["discounted_return"] - 1e-12 <= full["discounted_return"] <= o["upper_bound"] + 1e-12
+    assert o["upper_bound"] <= full["upper_bound"] + 1e-12  # the open bound, at most the DP's
+    assert o["gap"] == pytest.approx((o["upper_bound"] - o["discounted_return"])
+                                     / abs(o["discounted_return"]))
+
+
+def test_the_time_budget_stops_the_search_and_says_so():
+    from raddqn.world.families import draw_floor, family_of
+
+    case = draw_floor(family_of("rooms-16"), 1000)[1]  # needs millions of nodes to certify
+    o = optimum(case, max_moves=case.max_moves, node_budget=10 ** 9, time_budget=1e-9)
+    assert not o["certified"] and o["stopped"] == "time budget 1e-09 s"
+    assert 1024 <= o["nodes"] <= 2048  # the clock is read every 1024 nodes
+    assert o["upper_bound"] >= o["discounted_return"] and o["gap"] >= 0
+
+
+def test_a_shorter_history_loosens_the_bound_not_the_optimum(monkeypatch):
+    import raddqn.world.ground_truth as gt
+
+    full = optimum(LINGER)
+    monkeypatch.setattr(gt, "HISTORY_ENTRIES_MAX", 1)  # only the one-cell DP fits
+    short = optimum(LINGER)
+    assert short["certified"] and short["path"] == full["path"]
+    assert short["discounted_return"] == full["discounted_return"]
+    assert short["nodes"] > full["nodes"]  # a looser bound cuts less
+
+
 def test_optimum_rejects_an_unreachable_exit():
     with pytest.raises(ValueError, match="cannot be reached"):
         optimum(CATALOGUE["case1"], max_moves=7)  # E is 9 moves from S: 8 are not enough

@@ -22,7 +22,7 @@ BIN = str(Path(sys.executable).parent)
 def wf(tmp_path):
     for name in ("Snakefile", "README.md"):
         shutil.copy(REPO / name, tmp_path / name)
-    for name in ("rules", "config", "profiles", "report", "envs"):
+    for name in ("rules", "config", "profiles", "report", "envs", "paper_figures/timings"):
         shutil.copytree(REPO / name, tmp_path / name)
     return tmp_path
 

@@ -16,6 +16,7 @@ import yaml
 from ..agent.fused import STEPS, resolve_step
 from ..world.cases import _one_line, get_case
 from ..world.floors import load_floor
+from ..world.ground_truth import DEFAULT_TIME_BUDGET
 from ..world.reward import MODES, RewardConfig
 
 __all__ = ["EXIT_USAGE", "print_floor_contents", "SEED_LIMIT", "UsageError", "Parser", "positive_int", "nonnegative_int",
@@ -205,3 +206,25 @@ def checked_step(step: str, hyper, device: str) -> str:
         return resolve_step(step, hyper, device)
     except RuntimeError as e:
         raise UsageError(f"--step fused: {e}") from None
+
+
+def add_budget_flags(p, node_budget: int) -> None:
+    """The optimum's search budgets (:func:`raddqn.world.ground_truth.optimum`): a time and a
+    node budget (default ``node_budget``) per floor."""
+    p.add_argument("--time-budget", type=float, default=DEFAULT_TIME_BUDGET, metavar="S",
+                   help="seconds the optimum's search may take on a floor before it stops "
+                   "uncertified, with its best path, upper bound and gap (default "
+                   f"{DEFAULT_TIME_BUDGET:g}; 0: no limit)")
+    p.add_argument("--node-budget", type=int, default=node_budget, metavar="N",
+                   help="search nodes likewise (default %(default)s): a result stopped by it "
+                   "is the same on every machine, one stopped by time is not")
+
+
+def budgets(args) -> tuple[int, float | None]:
+    """``(node_budget, time_budget)`` from :func:`add_budget_flags`' flags (time None: no
+    limit); a :class:`UsageError` where one is out of range."""
+    if args.time_budget < 0 or args.node_budget < 1:
+        raise UsageError(f"--time-budget {args.time_budget:g} / --node-budget "
+                         f"{args.node_budget}: expected a time >= 0 (0: no limit) and at least "
+                         "1 node")
+    return args.node_budget, args.time_budget or None

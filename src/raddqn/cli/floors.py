@@ -2,19 +2,27 @@
 
 ``floors list`` (the family names), ``floors generate`` (one floor as a floor file),
 ``floors show`` (a floor as text, and with ``--png`` drawn like Fig. 3a), ``floors split``
-(the seeds of a split, with their floors' hashes) and ``floors manifest`` (the test floors'
-manifest written again). Bad input is one line on stderr and exit code 2, as everywhere.
+(the seeds of a split, with their floors' hashes), ``floors manifest`` (the test floors'
+manifest written again), ``floors solve`` (the ground truth of every floor of a split) and
+``floors ground-truths`` (one table of them). Bad input is one line on stderr and exit code 2, as everywhere.
 """
 
 from __future__ import annotations
 
+import json
+import sys
 from pathlib import Path
 
+import pandas as pd
 import yaml
+from tqdm import tqdm
 
+from ..agent.hyper import Hyper
 from ..agent.run_files import atomic_write
 from ..study.defaults import PAPER_CASES
 from ..study.figures import draw_floor_map
+from ..study.floor_truths import family_summary, floor_truths
+from ..study.summary import write_table
 from ..world.cases import get_case
 from ..world.core import render_ascii
 from ..world.families import (
@@ -22,6 +30,7 @@ from ..world.families import (
     default_manifest_path,
     draw_floor,
     family_of,
+    floor_info,
     load_families,
     load_manifest,
     make_manifest,
@@ -29,8 +38,15 @@ from ..world.families import (
     split_seeds,
 )
 from ..world.floors import floor_hash
-from ..world.ground_truth import dijkstra
-from .common import UsageError, add_cases_flag, print_floor_contents, seed
+from ..world.ground_truth import BATCH_NODE_BUDGET, dijkstra, ground_truth
+from .common import (
+    UsageError,
+    add_budget_flags,
+    add_cases_flag,
+    budgets,
+    print_floor_contents,
+    seed,
+)
 
 __all__ = ["add_floors_command", "floor_yaml"]
 
@@ -136,6 +152,51 @@ def cmd_manifest(args) -> int:
     return 0
 
 
+def cmd_ground_truths(args) -> int:
+    fams = load_families(args.families)
+    names = args.family or list(fams)
+    for name in names:
+        family_of(name, fams, args.families)
+    try:
+        t = floor_truths(args.dir, names, args.split, load_manifest(args.manifest))
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+    write_table(t, args.out)
+    s = family_summary(t)
+    print(f"{args.out}: {len(t)} floors")
+    for r in s.to_dict("records"):
+        rest = ("" if pd.isna(r["largest gap"]) else
+                f"; the rest stopped with gaps of median {r['median gap of the rest']:.1%}, "
+                f"largest {r['largest gap']:.1%}")
+        print(f"  {r['family']}: optimum certified on {r['certified']} of {r['floors']} "
+              f"({r['by the DP alone']} by the DP alone){rest}")
+    return 0
+
+
+def cmd_solve(args) -> int:
+    fam = _family(args)
+    node_budget, time_budget = budgets(args)
+    seeds = split_seeds(fam, args.split, manifest=load_manifest(args.manifest))
+    out = Path(args.dir) / fam.name / "ground_truth"
+    certified = 0
+    for s in tqdm(seeds, desc=f"{fam.name} {args.split} floors", unit="floor",
+                  file=sys.stderr, disable=args.quiet):
+        case = draw_floor(fam, s)[1]
+        gt = ground_truth(case, Hyper(max_moves=case.max_moves), node_budget, time_budget)
+        gt["floor"] = floor_info(case)
+        certified += gt["optimum"]["certified"]
+        text = json.dumps(gt, indent=1) + "\n"
+        atomic_write(out / f"{s}.json", lambda t, text=text: Path(t).write_text(text))
+    print(f"{out}: {len(seeds)} ground truths, the optimum certified on {certified}")
+    return 0
+
+
+def _manifest_flag(p) -> None:
+    p.add_argument("--manifest", metavar="JSON", default=None,
+                   help=f"the test floors' manifest (default the shipped "
+                   f"{default_manifest_path().name})")
+
+
 def _families_flag(p) -> None:
     p.add_argument("--families", metavar="YAML", default=None,
                    help=f"the family table (default the shipped {default_families_path().name}"
@@ -143,9 +204,9 @@ def _families_flag(p) -> None:
 
 
 def add_floors_command(sub) -> None:
-    """``raddqn floors {list, generate, show, split, manifest}``."""
+    """``raddqn floors {list, generate, show, split, manifest, solve, ground-truths}``."""
     top = sub.add_parser("floors", help="generated floor families: list, generate, show, "
-                         "split, manifest (docs/floors.md)",
+                         "split, manifest, solve, ground-truths (docs/floors.md)",
                          description="Floors drawn from a family and a seed alone "
                          "(config/floors.yaml, docs/floors.md#generated-floor-families).")
     fsub = top.add_subparsers(dest="floors_command", metavar="COMMAND", required=True,
@@ -176,12 +237,39 @@ def add_floors_command(sub) -> None:
                         description="raddqn floors split paper | FAMILY train | FAMILY test")
     p.add_argument("name", metavar="paper|FAMILY")
     p.add_argument("split", nargs="?", choices=("train", "test"), default=None)
-    p.add_argument("--manifest", metavar="JSON", default=None,
-                   help=f"the test floors' manifest (default the shipped "
-                   f"{default_manifest_path().name})")
+    _manifest_flag(p)
     _families_flag(p)
     add_cases_flag(p)
     p.set_defaults(func=cmd_split)
+
+    p = fsub.add_parser("solve", help="the ground truth of every floor of a split, one JSON "
+                        "each (the workflow's family_ground_truths)",
+                        description="Write DIR/FAMILY/ground_truth/SEED.json for each floor of "
+                        "the split: what raddqn ground-truth --floor FILE --json prints for "
+                        "the floor file of that seed, in one process (no start-up per floor).")
+    p.add_argument("--family", required=True, metavar="NAME")
+    p.add_argument("--split", choices=("test",), default="test")
+    p.add_argument("--dir", required=True, metavar="DIR")
+    add_budget_flags(p, BATCH_NODE_BUDGET)  # an eighth of raddqn ground-truth's
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _manifest_flag(p)
+    _families_flag(p)
+    p.set_defaults(func=cmd_solve)
+
+    p = fsub.add_parser("ground-truths", help="one table of the ground truths of a split's "
+                        "floors (the workflow's floors_ground_truth)",
+                        description="Read DIR/FAMILY/ground_truth/SEED.json (raddqn "
+                        "ground-truth --floor FILE --json of each floor of the split), check "
+                        "each floor's hash against the manifest, write one row per floor to "
+                        "--out and print per family how many the optimum certified.")
+    p.add_argument("--dir", required=True, metavar="DIR")
+    p.add_argument("--split", choices=("test",), default="test")
+    p.add_argument("--family", nargs="+", metavar="NAME", default=None,
+                   help="these families only (default: every family of the table)")
+    p.add_argument("--out", required=True, metavar="CSV")
+    _manifest_flag(p)
+    _families_flag(p)
+    p.set_defaults(func=cmd_ground_truths)
 
     p = fsub.add_parser("manifest", help="the test floors' manifest, computed again (about a "
                         "minute)")

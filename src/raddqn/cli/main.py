@@ -26,17 +26,20 @@ from ..agent.runner import train_runs
 from ..study.release_log import agreement, format_updates, read_log, read_log_syncs, replay_sync
 from ..world.cases import Case, CaseError, get_case, load_catalogue
 from ..world.core import render_ascii
+from ..world.families import floor_info
 from ..world.floors import FloorError, load_floor
-from ..world.ground_truth import ground_truth
+from ..world.ground_truth import DEFAULT_NODE_BUDGET, ground_truth
 from ..world.reward import RewardConfig, exposure_field
 from .common import (
     EXIT_USAGE,
     Parser,
     UsageError,
+    add_budget_flags,
     add_cases_flag,
     add_floor_flag,
     add_reward_flags,
     add_step_flag,
+    budgets,
     case_of,
     checked_step,
     floor_max_moves,
@@ -50,6 +53,7 @@ from .common import (
     yaml_problem,
 )
 from .floors import add_floors_command
+from .scaling import add_scaling_command
 from .speed import add_bench_command
 from .study import add_study_commands
 
@@ -91,7 +95,9 @@ def cmd_ground_truth(args) -> int:
                       max_moves=args.max_moves)
     except ValueError as e:
         raise UsageError(f"--gamma {args.gamma:g} / --max-moves {args.max_moves}: {e}") from None
-    gt = ground_truth(case, hyper)
+    gt = ground_truth(case, hyper, *budgets(args))
+    if args.floor is not None:  # the floor's identity: its family and seed, and its hash
+        gt["floor"] = floor_info(case)
     if args.json:
         print(json.dumps(gt, indent=1))
         return 0
@@ -105,6 +111,9 @@ def cmd_ground_truth(args) -> int:
     print(f"  path {o['path']}")
     print(f"  discounted {o['discounted_return']:.4f} (upper bound {o['upper_bound']:.4f}, "
           f"certified {o['certified']})")
+    if not o["certified"]:
+        print(f"  not certified: stopped by the {o['stopped']}; the optimum lies within "
+              f"{o['gap']:.2%} of this path's discounted return (the gap to the upper bound)")
     return 0
 
 
@@ -368,6 +377,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-moves", type=int, default=Hyper.max_moves,
                    help="an episode fails after move MAX_MOVES + 1 (default "
                    f"{Hyper.max_moves})")
+    add_budget_flags(p, DEFAULT_NODE_BUDGET)
     add_cases_flag(p)
     p.set_defaults(func=cmd_ground_truth)
 
@@ -417,6 +427,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_study_commands(sub)
     add_bench_command(sub)
     add_floors_command(sub)
+    add_scaling_command(sub)
     return top
 
 

@@ -73,6 +73,7 @@ from ..study.summary import summarize_case, write_table
 from ..study.tables import INTERVAL_NAMES, METRICS, read_paper_table, table2, to_latex, to_markdown
 from ..world.cases import get_case
 from .common import UsageError, add_cases_flag, nonnegative_int, positive_int, probability
+from .scaling import read_timings
 
 __all__ = ["add_study_commands"]
 
@@ -173,7 +174,8 @@ def cmd_compare(args) -> int:
     text = paper_comparison(runs, t, paper, gts, args.confidence, episodes, args.window,
                             screened, args.resamples, args.seed, args.interval,
                             args.greedy_interval, args.effect_interval, args.stability_level,
-                            args.stability_resamples, args.stability_seed)
+                            args.stability_resamples, args.stability_seed,
+                            read_timings(args.scaling) if args.scaling else None)
     atomic_write(Path(args.out), lambda p: Path(p).write_text(text))
     return 0
 
@@ -572,6 +574,10 @@ def _add_compare(sub) -> None:
                    f"each verdict is judged on again (default {STABILITY_RESAMPLES})")
     p.add_argument("--stability-seed", type=nonnegative_int, default=STABILITY_SEED,
                    help=f"seed of those resamples (default {STABILITY_SEED})")
+    p.add_argument("--scaling", metavar="CSV", default=None,
+                   help="the ground truth's timings (raddqn scaling measure; the committed "
+                   "paper_figures/timings/ground_truth_scaling.csv): the introduction's claim "
+                   "of an exponential cost gets its row")
     p.add_argument("--out", default="results/paper_comparison.md")
     add_cases_flag(p)
     p.set_defaults(func=cmd_compare)

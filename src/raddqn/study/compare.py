@@ -47,6 +47,8 @@ from .defaults import (
     WINDOW,
 )
 from .metrics import frechet
+from .scaling import CLAIM as SCALING_CLAIM
+from .scaling import exponential_claim
 from .stability import SeedResamples, seeds_label, shown_verdict
 from .stats import combination_intervals, kendall_tau, moving_average
 from .tables import (
@@ -731,11 +733,14 @@ def paper_comparison(runs: pd.DataFrame, t: pd.DataFrame, paper: pd.DataFrame, g
                      greedy_method: str = GREEDY_METHOD, effect_method: str = EFFECT_METHOD,
                      level: float = STABILITY_LEVEL,
                      stability_resamples: int = STABILITY_RESAMPLES,
-                     stability_seed: int = STABILITY_SEED) -> str:
+                     stability_seed: int = STABILITY_SEED,
+                     scaling: pd.DataFrame | None = None) -> str:
     """The Markdown text of ``results/paper_comparison.md``. ``screened``: the cases whose
     layout was chosen by a training screen (their agreement is said not to be evidence). The
     claims' verdicts come with their stability over ``stability_resamples`` resamples of the
-    seeds (:func:`judged_claims`)."""
+    seeds (:func:`judged_claims`). ``scaling``: the ground truth's timings
+    (:func:`raddqn.study.scaling.measure`), which judge the introduction's claim of an
+    exponential cost (:func:`raddqn.study.scaling.exponential_claim`), a row of its own."""
     screened = [c for c in t["case"].unique() if c in set(screened)]
     L = _intro(confidence, method, screened)
     L += ["## Table II, case by case", ""]
@@ -763,6 +768,11 @@ def paper_comparison(runs: pd.DataFrame, t: pd.DataFrame, paper: pd.DataFrame, g
     L += [f"| {r['claim']} | **{r['shown']}** | {_stability_words(r, stability_resamples)} | "
           + (f"on all seeds: {r['verdict']}; " if r["shown"] != r["verdict"] else "")
           + f"{r['evidence']} |" for r in judged]
+    if scaling is not None:
+        verdict, evidence = exponential_claim(scaling)
+        machine = scaling["machine"].iloc[0] if "machine" in scaling and len(scaling) else "?"
+        L.append(f"| {SCALING_CLAIM} | **{verdict}** | not a training claim: no seeds to "
+                 f"resample; one machine's timings ({machine}) | {evidence} |")
     L += _ground_truths(runs, gts)
     return "\n".join(L) + "\n"
 

@@ -23,6 +23,7 @@ are plain JSON-serialisable Python objects. ``docs/fidelity.md``, row "ground tr
 from __future__ import annotations
 
 import math
+import time
 from typing import Any
 
 import networkx as nx
@@ -41,7 +42,7 @@ from .reward import (
 )
 
 __all__ = ["graph", "dijkstra", "optimum", "ground_truth", "objective", "DEFAULT_NODE_BUDGET",
-           "OBJECTIVE_FIELDS"]
+           "BATCH_NODE_BUDGET", "DEFAULT_TIME_BUDGET", "OBJECTIVE_FIELDS"]
 
 #: the fields that define the agent's objective (reward, discount, move limit): a ground truth
 #: is comparable with a run only when they agree (:func:`ground_truth` records them)
@@ -51,6 +52,14 @@ OBJECTIVE_FIELDS = ("reward_mode", "reward_n", "gamma", "max_moves")
 TIE_RTOL = 1e-9
 #: Search nodes the branch-and-bound may expand before it gives up (and says so).
 DEFAULT_NODE_BUDGET = 2_000_000
+#: The node budget per floor where many floors are solved in one go (``raddqn floors solve``:
+#: a family's 100 test floors in minutes, not hours)
+BATCH_NODE_BUDGET = 250_000
+#: Seconds the branch-and-bound may search before it gives up (and says so); None: no limit.
+DEFAULT_TIME_BUDGET = 60.0
+#: Most entries (history states x moves left) of one relaxation table of the branch and bound:
+#: a longer history is used only while its table fits (memory and build time on big floors)
+HISTORY_ENTRIES_MAX = 10_000_000
 #: Most tied optimal Dijkstra paths listed (``n_optimal`` still counts all of them).
 MAX_LISTED_PATHS = 1000
 
@@ -210,19 +219,22 @@ def _moves(case: Case) -> list[list[int]]:
 
 def _history_bounds(
     moves: list[list[int]], rew: np.ndarray, passable: np.ndarray, e: int, gamma: float,
-    horizon: int, m: int
-) -> tuple[dict[tuple[int, ...], int], list[list[float]]]:
+    horizon: int, m: int, max_entries: float = math.inf
+) -> tuple[dict[tuple[int, ...], int], list[list[float]]] | None:
     """A tighter relaxation for the branch and bound: the DP of :func:`_dp_bounds` over states
     made of the last ``m`` cells of the walk, so that a walk never re-enters any of its last
     ``m`` cells (no cycles of length <= m; the no-revisit rule forbids all cycles).
 
     Returns ``(index, V)``: ``index`` maps a history (a tuple of ``m`` distinct successive
     cells) to its row and ``V[k][row]`` bounds the discounted return still to come from that
-    state with k moves left. ``passable`` is :meth:`Case.passable`, flattened.
+    state with k moves left; None where the table would hold more than ``max_entries``
+    numbers. ``passable`` is :meth:`Case.passable`, flattened.
     """
     states: list[tuple[int, ...]] = [(c,) for c in range(len(moves)) if passable[c]]
     for _ in range(m - 1):
         states = [h + (d,) for h in states if h[-1] != e for d in moves[h[-1]] if d not in h]
+    if len(states) * (horizon + 1) > max_entries:
+        return None
     index = {h: i for i, h in enumerate(states)}
     n_states = len(states)
     succ = np.zeros((n_states, 8), dtype=np.int64)
@@ -253,6 +265,7 @@ def optimum(
     gamma: float = GAMMA,
     max_moves: int = MAX_MOVES,
     node_budget: int = DEFAULT_NODE_BUDGET,
+    time_budget: float | None = DEFAULT_TIME_BUDGET,
 ) -> dict[str, Any]:
     """The exact optimum of the agent's objective (paper sections II-B-1 to II-B-3).
 
@@ -268,13 +281,22 @@ def optimum(
     same DP over states made of the last :data:`HISTORY` cells (so it cannot oscillate), and a
     prefix is also cut when another prefix ending in the same cell with the same set of visited
     cells (hence the same number of moves and the same possible futures) scored at least as
-    much. If the search would expand more than ``node_budget`` nodes it stops and returns the
-    best episode found with ``certified`` False; the optimum then lies between its
-    ``discounted_return`` and ``upper_bound``.
+    much. The relaxation's history is shortened where its table would exceed
+    :data:`HISTORY_ENTRIES_MAX` numbers (big floors; a looser bound, the same optimum).
+
+    If the search would expand more than ``node_budget`` nodes, or run longer than
+    ``time_budget`` seconds (None: no limit; the relaxation tables are built first and count
+    towards it), it stops and returns the best episode found with ``certified`` False, never a
+    silent approximation: then ``upper_bound`` is the largest bound of the prefixes it left
+    unexplored (at most the DP's), the optimum lies between ``discounted_return`` and
+    ``upper_bound``, ``gap`` is their difference relative to ``|discounted_return|`` and
+    ``stopped`` says which budget ended it ("node budget N" or "time budget S s").
 
     Returns ``path``, ``discounted_return``, ``return``, ``steps``, ``reward_per_step``,
-    ``certified``, ``upper_bound``, ``method`` and ``nodes`` (search nodes expanded).
+    ``certified``, ``upper_bound``, ``method`` and ``nodes`` (search nodes expanded), and
+    ``gap`` and ``stopped`` where not certified.
     """
+    start = time.perf_counter()
     cfg = reward or RewardConfig()
     if not 0.0 < gamma <= 1.0:
         raise ValueError(f"gamma must be in (0, 1], got {gamma}")
@@ -296,18 +318,28 @@ def optimum(
         c = max(moves[c], key=lambda t, k=k: rew[t] + gamma * v[k - 1, t])
         walk.append(c)
         k -= 1
-    nodes = 0
+    nodes, stopped = 0, None
     if len(set(walk)) == len(walk):
         best_path, certified, method = walk, True, "dp"
     else:
         method = "branch-and-bound"
-        best_path, certified, nodes = _branch_and_bound(
-            case, moves, rew, gamma, horizon, node_budget, cfg.gamma_const)
+        deadline = None if time_budget is None else start + time_budget
+        best_path, open_bound, nodes, stopped = _branch_and_bound(
+            case, moves, rew, gamma, horizon, node_budget, cfg.gamma_const, deadline)
+        certified = stopped is None
+        if not certified:
+            stopped = (f"node budget {node_budget}" if stopped == "nodes"
+                       else f"time budget {time_budget:g} s")
     cells = [(c % n, c // n) for c in best_path]
     out: dict[str, Any] = {"path": _cells(cells)}
     out.update(_summary(case, cells, cfg, gamma))
+    if not certified:
+        best = out["discounted_return"]
+        ub = max(best, min(ub, open_bound))
     out.update({"certified": bool(certified), "upper_bound": ub, "method": method,
                 "nodes": int(nodes)})
+    if not certified:
+        out.update({"gap": (ub - best) / max(abs(best), 1e-12), "stopped": stopped})
     return out
 
 
@@ -319,13 +351,22 @@ def _branch_and_bound(
     horizon: int,
     node_budget: int,
     gamma_const: float = 1.0,
-) -> tuple[list[int], bool, int]:
+    deadline: float | None = None,
+) -> tuple[list[int], float, int, str | None]:
     """Exact depth-first branch and bound over simple S-E paths of at most ``horizon`` moves
-    (see :func:`optimum`). Returns (best path as flat cells, certified, nodes expanded)."""
+    (see :func:`optimum`). Returns (best path as flat cells, the largest bound of the prefixes
+    left unexplored (-inf when none), nodes expanded, None when the search finished or
+    "nodes"/"time" for the budget that stopped it)."""
     s, e = case.cell(case.start), case.cell(case.exit)
     ok = case.passable().ravel()
-    tables = [_history_bounds(moves, rew, ok, e, gamma, horizon, m)
-              for m in range(1, HISTORY + 1)]
+    tables = []
+    for m in range(1, HISTORY + 1):
+        t = _history_bounds(moves, rew, ok, e, gamma, horizon, m,
+                            HISTORY_ENTRIES_MAX if m > 1 else math.inf)
+        if t is None:
+            break
+        tables.append(t)
+    depth = len(tables)
     rl = rew.tolist()
     gp = [gamma**t for t in range(horizon + 2)]
     best_value, best_path = -math.inf, None
@@ -339,18 +380,23 @@ def _branch_and_bound(
     width = len(moves)
     path = [s]
     nodes = 0
-    out_of_budget = False
+    stopped: str | None = None
+    open_bound = -math.inf  # the largest bound of a prefix the search did not explore
 
-    def dfs(t: int, value: float, visited: int) -> None:
+    def dfs(t: int, value: float, visited: int, own_bound: float) -> None:
         # ``path`` holds t + 1 cells; ``value`` is the discounted return of its t moves.
-        nonlocal best_value, best_path, nodes, out_of_budget
+        nonlocal best_value, best_path, nodes, stopped, open_bound
         nodes += 1
         if nodes > node_budget:
-            out_of_budget = True
+            stopped = "nodes"
+        elif deadline is not None and not nodes & 1023 and time.perf_counter() > deadline:
+            stopped = "time"
+        if stopped:
+            open_bound = max(open_bound, own_bound)
             return
         left = horizon - t - 1  # moves still allowed after the next one
         disc, disc_next = gp[t], gp[t + 1]
-        m = min(HISTORY, t + 2)
+        m = min(depth, t + 2)
         index, table = tables[m - 1]
         row = table[left] if left >= 0 else None
         tail = tuple(path[-(m - 1):]) if m > 1 else ()
@@ -370,7 +416,10 @@ def _branch_and_bound(
                 kids.append((bound, d, val))
         kids.sort(reverse=True)
         for bound, d, val in kids:
-            if out_of_budget or bound <= best_value + eps:
+            if stopped:  # kids are sorted: this one has the largest bound of those left
+                open_bound = max(open_bound, bound)
+                return
+            if bound <= best_value + eps:
                 return
             nv = visited | (1 << d)
             key = nv * width + d
@@ -379,23 +428,25 @@ def _branch_and_bound(
                 continue
             seen[key] = val
             path.append(d)
-            dfs(t + 1, val, nv)
+            dfs(t + 1, val, nv, bound)
             path.pop()
 
-    dfs(0, 0.0, 1 << s)
+    dfs(0, 0.0, 1 << s, math.inf)
     if best_path is None:
         raise ValueError(f"case '{case.id}': no episode reaching E within {horizon} moves was "
                          f"found (node budget {node_budget})")
-    return best_path, not out_of_budget, nodes
+    return best_path, open_bound, nodes, stopped
 
 
-def ground_truth(case: Case, hyper=None) -> dict[str, Any]:
+def ground_truth(case: Case, hyper=None, node_budget: int = DEFAULT_NODE_BUDGET,
+                 time_budget: float | None = DEFAULT_TIME_BUDGET) -> dict[str, Any]:
     """Both ground truths of a case (paper sections II-B and II-C) for the objective of runs
     trained with ``hyper`` (any object with ``reward_config()``, ``gamma`` and ``max_moves``,
     such as :class:`raddqn.agent.hyper.Hyper`; None: the defaults, the release's reward,
     :data:`~raddqn.world.reward.GAMMA` and :data:`~raddqn.world.core.MAX_MOVES`),
     JSON-serialisable: ``{"case": id, "objective": the fields of :data:`OBJECTIVE_FIELDS`,
-    "dijkstra": dijkstra(...), "optimum": optimum(...)}``."""
+    "dijkstra": dijkstra(...), "optimum": optimum(...)}``; ``node_budget`` and ``time_budget``
+    bound the optimum's search (:func:`optimum`)."""
     reward = hyper.reward_config() if hyper is not None else RewardConfig()
     gamma = hyper.gamma if hyper is not None else GAMMA
     max_moves = hyper.max_moves if hyper is not None else MAX_MOVES
@@ -403,7 +454,7 @@ def ground_truth(case: Case, hyper=None) -> dict[str, Any]:
         "case": case.id,
         "objective": objective(reward, gamma, max_moves),
         "dijkstra": dijkstra(case, reward, gamma, max_moves),
-        "optimum": optimum(case, reward, gamma, max_moves),
+        "optimum": optimum(case, reward, gamma, max_moves, node_budget, time_budget),
     }
 
 
