@@ -37,6 +37,23 @@ SPECS = [RunSpec("case1", "restricted", "vanilla", 3007), RunSpec("case1", "part
          RunSpec("case2", "vanilla", "improvised", 5), RunSpec("case2", "restricted", "improvised", 7)]
 
 
+def _steps_agree(specs, hyper):
+    """Train ``specs`` with both steps and check they made the same moves and logged the same
+    episodes (the loss and the discounted return to rounding); returns both trainers and
+    their logs, concatenated."""
+    ref, fus = Trainer(specs, hyper), fused.FusedTrainer(specs, hyper)
+    for tr in (ref, fus):
+        while not tr.finished:
+            tr.tick()
+    exact = [C[k] for k in C if k not in ("loss_sum", "discounted_return")]
+    for r in range(len(specs)):
+        a, b = ref.results[r], fus.results[r]
+        assert np.array_equal(a.codes, b.codes)
+        assert np.array_equal(a.logs[:, exact], b.logs[:, exact])
+        assert np.allclose(a.logs, b.logs, rtol=1e-5, atol=1e-9)
+    return ref, fus, np.concatenate([ref.results[r].logs for r in range(len(specs))])
+
+
 @pytest.mark.parametrize("hyper", [Hyper(episodes=150, lr=0.0),
                                    Hyper(episodes=60, lr=0.0, peek_test="paper", noise=False,
                                          win_history="clean")])
@@ -44,17 +61,7 @@ def test_with_a_frozen_network_the_steps_agree_move_for_move(hyper):
     """With lr = 0 the networks never change, so no rounding can tip a decision: the two steps
     must make the same moves and log the same episodes (floor rules, Algorithm 1 with its
     gate, the minibatch draw, Algorithm 2 with its gates, epsilon), the loss sums to rounding."""
-    ref, fus = Trainer(SPECS, hyper), fused.FusedTrainer(SPECS, hyper)
-    for tr in (ref, fus):
-        while not tr.finished:
-            tr.tick()
-    exact = [C[k] for k in C if k not in ("loss_sum", "discounted_return")]
-    for r in range(len(SPECS)):
-        a, b = ref.results[r], fus.results[r]
-        assert np.array_equal(a.codes, b.codes)
-        assert np.array_equal(a.logs[:, exact], b.logs[:, exact])
-        assert np.allclose(a.logs, b.logs, rtol=1e-5, atol=1e-9)
-    logs = np.concatenate([ref.results[r].logs for r in range(len(SPECS))])
+    _, _, logs = _steps_agree(SPECS, hyper)
     for k in ("sync_fast", "sync_slow", "sync_regular", "n_converted", "win"):
         assert logs[:, C[k]].sum() > 0, k  # every rule really acted
 
@@ -69,19 +76,9 @@ def test_with_a_frozen_network_the_steps_agree_with_the_planes_observation():
              RunSpec("case3", "partial", "improvised", 2111),
              RunSpec("case2", "vanilla", "improvised", 5)]
     assert len({get_case(s.case).n_sources for s in specs}) == 2
-    ref, fus = Trainer(specs, h), fused.FusedTrainer(specs, h)
+    ref, fus, logs = _steps_agree(specs, h)
     assert ref.D == fus.D == len(PLANES) * 100
-    for tr in (ref, fus):
-        while not tr.finished:
-            tr.tick()
-    exact = [C[k] for k in C if k not in ("loss_sum", "discounted_return")]
-    for r in range(len(specs)):
-        a, b = ref.results[r], fus.results[r]
-        assert np.array_equal(a.codes, b.codes)
-        assert np.array_equal(a.logs[:, exact], b.logs[:, exact])
-        assert np.allclose(a.logs, b.logs, rtol=1e-5, atol=1e-9)
-        assert a.params["0.weight"].shape == (200, 600)
-    logs = np.concatenate([ref.results[r].logs for r in range(len(specs))])
+    assert all(ref.results[r].params["0.weight"].shape == (200, 600) for r in range(len(specs)))
     for k in ("sync_fast", "sync_slow", "sync_regular", "n_converted", "win"):
         assert logs[:, C[k]].sum() > 0, k  # every rule really acted
 
@@ -106,22 +103,13 @@ def test_with_a_frozen_network_the_steps_agree_on_a_generated_floor_file(family,
               max_moves=case.max_moves, replay_size=120, sync_every=50, observation=observation)
     specs = [RunSpec(case, "restricted", "vanilla", 3007),
              RunSpec(case, "partial", "improvised", 2111)]
-    ref, fus = Trainer(specs, h), fused.FusedTrainer(specs, h)
+    ref, fus, logs = _steps_agree(specs, h)
     assert ref.D == observation_size(case, observation) == (
         (case.n_sources + 2) if observation == "sources" else len(PLANES)) * case.n_cells
-    for tr in (ref, fus):
-        while not tr.finished:
-            tr.tick()
-    exact = [C[k] for k in C if k not in ("loss_sum", "discounted_return")]
     walls = {case.cell(w) for w in case.walls}
-    for r in range(len(specs)):
-        a, b = ref.results[r], fus.results[r]
+    for a in (ref.results[r] for r in range(len(specs))):
         assert a.moves > 200 and len(a.logs) == h.episodes  # the memory of 120 wraps
-        assert np.array_equal(a.codes, b.codes)
-        assert np.array_equal(a.logs[:, exact], b.logs[:, exact])
-        assert np.allclose(a.logs, b.logs, rtol=1e-5, atol=1e-9)
         assert not walls & set((a.codes // 4).tolist())
-    logs = np.concatenate([ref.results[r].logs for r in range(len(specs))])
     for k in ("sync_regular", "n_converted", "n_random", "loss_count"):
         assert logs[:, C[k]].sum() > 0, k
 
