@@ -249,10 +249,10 @@ class RadGridVectorEnv(VectorEnv):
         self._autoreset[which] = False
         self._started = True
         obs = self.core.observe().numpy()
-        self._obs[which] = obs[which]
+        self._obs = obs if which.all() else np.where(which[:, None], obs, self._obs)
         zeros = np.zeros(B)
         info = self._infos(which, zeros, np.zeros(B, dtype=bool), np.zeros(B, dtype=np.int64))
-        return self._obs.copy(), info
+        return self._obs, info
 
     def step(self, actions):
         if not self._started:
@@ -281,23 +281,38 @@ class RadGridVectorEnv(VectorEnv):
         if any_again:
             lanes = np.flatnonzero(again)
             self._draw_floors(lanes)
-            core.reset(torch.from_numpy(again.copy()))
+            self._restart(torch.from_numpy(lanes))
             exposure[again], reward[again], won[again], fail[again] = 0.0, 0.0, False, 0
         noise = None
         if self.noise:
-            buf = self._noise64
+            buf, rngs = self._noise64, self._rngs
             for i in np.flatnonzero(acted).tolist():
-                self._rng(i).random(out=buf[i])  # Generator.uniform(0, h) is 0 + h * random()
+                # Generator.uniform(0, h, D) is 0 + h * random(D), element by element
+                (rngs[i] or self._rng(i)).random(out=buf[i])
             if any_again:
                 buf[again] = 0.0
             noise = torch.from_numpy((buf * self._noise_high[:, None]).astype(np.float32))
-        obs = core.observe(noise).numpy()
-        self._obs = obs
+        # a fresh array each step, handed out as it is (never written to afterwards)
+        self._obs = obs = core.observe(noise).numpy()
         term = won.copy()
         trunc = fail != 0
         self._autoreset = term | trunc
         info = self._infos(np.ones(B, dtype=bool), exposure, won, fail, acted, a, invalid)
-        return obs.copy(), reward, term, trunc, info
+        return obs, reward, term, trunc, info
+
+    def _restart(self, lanes: torch.Tensor) -> None:
+        """Put the lanes ``lanes`` (indices) back on S: :meth:`GridBatch.reset` for a few
+        lanes, in place (the core is this environment's own)."""
+        core = self.core
+        start = core.start[lanes]
+        core.pos[lanes] = start
+        core.moves[lanes] = 0
+        visited = core.visited[lanes]
+        visited[:] = False
+        visited[torch.arange(len(lanes)), start] = True
+        core.visited[lanes] = visited
+        core.mask[lanes] = core.open_moves[lanes, start] & ~visited.gather(
+            1, core.nbr_safe[start])
 
     def render(self):
         if self.render_mode != "ansi":

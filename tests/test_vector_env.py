@@ -1,0 +1,120 @@
+"""The native vector environment (issue 25 part 1): ``gymnasium.make_vec("RadGrid-v0", ...,
+vectorization_mode="vector_entry_point")`` against ``SyncVectorEnv`` over single
+``RadGrid-v0`` environments, bit for bit, across autoresets, with and without the noise."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode, SyncVectorEnv
+
+import raddqn  # noqa: F401  (registers RadGrid-v0 and its vector entry point)
+from raddqn.world.vector_env import RadGridVectorEnv
+
+
+def same(a, b, path="out"):
+    """Equal keys, dtypes, shapes and bytes (object arrays: equal elements)."""
+    if isinstance(a, dict):
+        assert isinstance(b, dict) and set(a) == set(b), (path, sorted(a), sorted(b))
+        for k in a:
+            same(a[k], b[k], f"{path}.{k}")
+        return
+    if isinstance(a, tuple):
+        assert isinstance(b, tuple) and len(a) == len(b), path
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            same(x, y, f"{path}[{i}]")
+        return
+    assert isinstance(a, np.ndarray) and isinstance(b, np.ndarray), (path, type(a), type(b))
+    assert (a.dtype, a.shape) == (b.dtype, b.shape), (path, a.dtype, b.dtype, a.shape, b.shape)
+    if a.dtype == object:
+        assert a.tolist() == b.tolist(), path
+    else:
+        assert a.tobytes() == b.tobytes(), path
+
+
+def pair(B, **kw):
+    ref = gym.make_vec("RadGrid-v0", num_envs=B, vectorization_mode="sync", **kw)
+    vec = gym.make_vec("RadGrid-v0", num_envs=B, vectorization_mode="vector_entry_point", **kw)
+    return ref, vec
+
+
+def test_make_vec_returns_the_native_vector_env():
+    vec = gym.make_vec("RadGrid-v0", num_envs=3, vectorization_mode="vector_entry_point",
+                       case="case2", noise=False)
+    assert isinstance(vec, RadGridVectorEnv)
+    assert vec.metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP
+    single = gym.make("RadGrid-v0", case="case2")
+    assert vec.single_observation_space == single.observation_space
+    assert vec.single_action_space == single.action_space
+    assert vec.observation_space.shape == (3, single.observation_space.shape[0])
+    assert vec.action_space == gym.spaces.MultiDiscrete([8, 8, 8])
+    obs, info = vec.reset(seed=0)
+    assert obs.shape == (3, 400) and obs.dtype == np.float32
+    assert info["action_mask"].shape == (3, 8) and info["action_mask"].dtype == np.int8
+    masks = vec.action_masks()
+    assert masks.dtype == np.bool_ and (masks == info["action_mask"].astype(bool)).all()
+    with pytest.raises(ValueError, match="family="):
+        gym.make_vec("RadGrid-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                     family="rooms-99")
+
+
+@pytest.mark.parametrize("kw, B, steps", [
+    ({"noise": False}, 5, 60),
+    ({"noise": True}, 5, 60),
+    ({"noise": True, "max_moves": 6, "reward_mode": "paper", "n": 2.0}, 4, 40),
+    ({"noise": True, "case": "v1", "observation": "planes"}, 3, 90),
+    ({"noise": True, "family": "rooms-16", "split": "test"}, 3, 60),
+], ids=["case1", "case1-noise", "short-paper", "v1-planes", "rooms-16-test"])
+def test_bit_for_bit_as_sync_vector_env(kw, B, steps):
+    """Random actions (many invalid), the same seeds: every output and the masks equal, across
+    autoresets; a second reset with a list of seeds and a partial reset too."""
+    ref, vec = pair(B, **kw)
+    assert isinstance(ref, SyncVectorEnv)
+    assert ref.metadata["autoreset_mode"] == vec.metadata["autoreset_mode"]
+    same(ref.reset(seed=11), vec.reset(seed=11), "reset")
+    rng = np.random.default_rng(5)
+    ends = invalid = 0
+    for t in range(steps):
+        if t == steps // 2:
+            seeds = [int(s) for s in rng.integers(0, 1000, B)]
+            same(ref.reset(seed=seeds), vec.reset(seed=seeds), "reset(seeds)")
+        if t == steps // 2 + 7:
+            part = np.arange(B) % 2 == 0
+            same(ref.reset(options={"reset_mask": part.copy()}),
+                 vec.reset(options={"reset_mask": part.copy()}), "reset(mask)")
+        a = rng.integers(0, 8, B)
+        out = ref.step(a)
+        same(out, vec.step(a), f"step {t}")
+        same(np.stack([e.unwrapped.action_masks() for e in ref.envs]), vec.action_masks(),
+             f"masks {t}")
+        ends += int((out[2] | out[3]).sum())
+        invalid += int(out[4].get("invalid_action", np.zeros(1, bool)).sum())
+    assert ends >= B and invalid > 0  # autoresets and replaced actions were exercised
+
+
+def test_family_lanes_play_their_own_floors_and_a_named_floor():
+    ref, vec = pair(4, family="rooms-16", noise=False)
+    o1, i1 = ref.reset(seed=2, options={"floor_seed": int(vec.floor_seeds[3])})
+    o2, i2 = vec.reset(seed=2, options={"floor_seed": int(vec.floor_seeds[3])})
+    same((o1, i1), (o2, i2))
+    assert set(i2["floor"]["seed"].tolist()) == {int(vec.floor_seeds[3])}
+    _, info = vec.reset(seed=0)
+    assert len(set(info["floor"]["seed"].tolist())) > 1  # each lane draws its own floor
+    with pytest.raises(ValueError, match="floor_seed"):
+        vec.reset(options={"floor_seed": -5})
+
+
+def test_render_and_errors():
+    vec = gym.make_vec("RadGrid-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                       render_mode="ansi")
+    with pytest.raises(RuntimeError, match="reset"):
+        vec.step(np.zeros(2, dtype=np.int64))
+    vec.reset(seed=0)
+    single = gym.make("RadGrid-v0", render_mode="ansi")
+    single.reset(seed=0)
+    assert vec.render() == (single.render(), single.render())
+    with pytest.raises(ValueError, match="actions"):
+        vec.step(np.zeros(3, dtype=np.int64))
+    with pytest.raises(ValueError, match="num_envs"):
+        RadGridVectorEnv(num_envs=0)
