@@ -118,3 +118,17 @@ def test_render_and_errors():
         vec.step(np.zeros(3, dtype=np.int64))
     with pytest.raises(ValueError, match="num_envs"):
         RadGridVectorEnv(num_envs=0)
+
+
+def test_the_env_bench_prints_both_kinds_side_by_side(capsys):
+    from raddqn.cli import main
+
+    assert main(["bench", "--env", "--env-sizes", "1", "3", "--env-sync-max", "1",
+                 "--env-seconds", "0.01"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[1].split() == ["noise", "B", "sync", "steps/s", "native", "steps/s",
+                                "native/sync"]
+    rows = [ln.split() for ln in lines[2:]]
+    assert [r[:2] for r in rows] == [["off", "1"], ["off", "3"], ["on", "1"], ["on", "3"]]
+    assert rows[0][4].endswith("x") and rows[1][2] == "-" and rows[1][4] == "-"
+    assert float(rows[1][3].replace(",", "")) > 0

@@ -9,6 +9,9 @@ fresh batch ticks as often as its longest run moves), and the matrix-multiply wo
 (counted from the network shapes and the moves made) as a fraction of a peak fp32 GEMM rate
 measured in the same process.
 
+``--env`` measures the environments instead (:mod:`raddqn.cli.env_speed`): steps per second of
+``SyncVectorEnv`` over ``RadGrid-v0`` and of the native vector environment, side by side.
+
 ``--step`` picks the training step (:mod:`raddqn.agent.fused`); ``--compare`` trains each benchmark
 with the reference and the fused step alternately (``--repeat`` pairs, on the same work) and
 prints both rows and the ratio of their rates; ``--profile`` prints where each step's time
@@ -127,10 +130,39 @@ def add_bench_command(sub) -> None:
                    help="print where the time of each step goes (a and b only)")
     p.add_argument("--case", default="release")
     add_cases_flag(p)
+    e = p.add_argument_group(
+        "environment speed (--env)",
+        "instead of training: steps/s of SyncVectorEnv over RadGrid-v0 and of the native "
+        "vector environment side by side, with and without the noise (raddqn.cli.env_speed)")
+    e.add_argument("--env", action="store_true",
+                   help="measure the environments instead of the training")
+    e.add_argument("--env-sizes", type=positive_int, nargs="+", default=[1, 64, 1024, 4096],
+                   metavar="B", help="sub-environments (default 1 64 1024 4096)")
+    e.add_argument("--env-sync-max", type=positive_int, default=1024, metavar="B",
+                   help="SyncVectorEnv only up to B sub-environments (default 1024)")
+    e.add_argument("--env-seconds", type=float, default=1.0,
+                   help="least time a row is measured (default 1 s)")
+    e.add_argument("--env-family", default=None, metavar="NAME",
+                   help="a family's train floors (each sub-environment its own) instead of "
+                   "--env-case")
+    e.add_argument("--env-case", default="case1", help="the case stepped (default case1)")
     p.set_defaults(func=main)
 
 
 def main(args) -> int:
+    if getattr(args, "env", False):
+        from .env_speed import run_env_bench
+
+        kw = {"family": args.env_family} if args.env_family else {"case": args.env_case}
+        if args.cases and not args.env_family:
+            kw["cases_path"] = args.cases
+        if args.threads:
+            torch.set_num_threads(args.threads)
+        try:
+            run_env_bench(args.env_sizes, args.env_sync_max, args.env_seconds, **kw)
+        except (KeyError, ValueError) as err:
+            raise UsageError(f"raddqn bench --env: {err}") from None
+        return 0
     # every check comes before anything is printed or measured
     try:
         h = Hyper(episodes=args.episodes)

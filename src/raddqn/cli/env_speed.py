@@ -1,0 +1,70 @@
+"""Environment speed (``raddqn bench --env``): steps per second of ``SyncVectorEnv`` over
+``RadGrid-v0`` and of the native vector environment (:mod:`raddqn.world.vector_env`), side by
+side in one process, at several batch sizes, with and without the observation noise, under
+random valid actions. Prints a table; asserts nothing."""
+
+from __future__ import annotations
+
+import platform
+import time
+
+import numpy as np
+
+__all__ = ["KINDS", "env_steps_per_second", "run_env_bench"]
+
+#: the vector environments compared: make_vec's vectorization modes
+KINDS = {"sync": "sync", "native": "vector_entry_point"}
+
+
+def env_steps_per_second(kind: str, num_envs: int, noise: bool = True, seconds: float = 1.0,
+                         min_steps: int = 3, seed: int = 0, **env_kw) -> tuple[float, int]:
+    """``(sub-environment steps per second, vector steps timed)`` of ``kind`` (``"sync"``
+    or ``"native"``) over ``num_envs`` sub-environments: random valid actions (uniform over
+    each ``infos["action_mask"]``), autoresets included, for at least ``seconds`` and
+    ``min_steps`` vector steps after one untimed step. ``env_kw``: ``RadGrid-v0``'s
+    arguments (``case``, ``family``, ...)."""
+    import gymnasium as gym
+
+    import raddqn  # noqa: F401  (registers RadGrid-v0)
+
+    env = gym.make_vec("RadGrid-v0", num_envs=num_envs, vectorization_mode=KINDS[kind],
+                       noise=noise, **env_kw)
+    rng = np.random.default_rng(seed)
+    _, info = env.reset(seed=seed)
+
+    def act(info):
+        return np.argmax(info["action_mask"] * rng.random((num_envs, 8)), axis=1)
+
+    info = env.step(act(info))[4]
+    steps = 0
+    t = time.perf_counter()
+    while steps < min_steps or time.perf_counter() - t < seconds:
+        info = env.step(act(info))[4]
+        steps += 1
+    wall = time.perf_counter() - t
+    env.close()
+    return steps * num_envs / wall, steps
+
+
+def run_env_bench(sizes=(1, 64, 1024, 4096), sync_max: int = 1024, seconds: float = 1.0,
+                  noises=(False, True), out=print, **env_kw) -> list[dict]:
+    """The table: for each noise setting and size, the native environment's steps/s and,
+    up to ``sync_max`` sub-environments, ``SyncVectorEnv``'s and the ratio. Returns the rows."""
+    import torch
+
+    where = ", ".join(f"{k}={v}" for k, v in env_kw.items()) or "case=case1"
+    out(f"machine: {platform.processor() or platform.machine()}, torch "
+        f"{torch.get_num_threads()} threads; RadGrid-v0 {where}; random valid actions, "
+        f"at least {seconds:g} s a row")
+    out(f"{'noise':<7}{'B':>6}{'sync steps/s':>15}{'native steps/s':>17}{'native/sync':>13}")
+    rows = []
+    for noise in noises:
+        for B in sizes:
+            native, _ = env_steps_per_second("native", B, noise, seconds, **env_kw)
+            sync = env_steps_per_second("sync", B, noise, seconds, **env_kw)[0] \
+                if B <= sync_max else None
+            rows.append({"noise": noise, "num_envs": B, "sync": sync, "native": native})
+            s = f"{sync:>15,.0f}" if sync else f"{'-':>15}"
+            r = f"{native / sync:>12.1f}x" if sync else f"{'-':>13}"
+            out(f"{'on' if noise else 'off':<7}{B:>6}{s}{native:>17,.0f}{r}")
+    return rows
