@@ -143,8 +143,10 @@ def add_bench_command(sub) -> None:
     e.add_argument("--env-seconds", type=float, default=1.0,
                    help="least time a row is measured (default 1 s)")
     e.add_argument("--env-family", default=None, metavar="NAME",
-                   help="a family's train floors (each sub-environment its own) instead of "
+                   help="a family's floors (each sub-environment its own) instead of "
                    "--env-case")
+    e.add_argument("--env-split", choices=("train", "test"), default=None,
+                   help="--env-family's split (default train)")
     e.add_argument("--env-case", default="case1", help="the case stepped (default case1)")
     p.set_defaults(func=main)
 
@@ -154,6 +156,10 @@ def main(args) -> int:
         from .env_speed import run_env_bench
 
         kw = {"family": args.env_family} if args.env_family else {"case": args.env_case}
+        if args.env_split:
+            if not args.env_family:
+                raise UsageError("raddqn bench --env: --env-split needs --env-family")
+            kw["split"] = args.env_split
         if args.cases and not args.env_family:
             kw["cases_path"] = args.cases
         if args.threads:

@@ -24,6 +24,7 @@ from gymnasium.vector.utils import batch_space
 from .cases import Case
 from .core import ACTIONS, OBSERVATION_NOISE, GridBatch, render_ascii
 from .env import _FAILURES, RadGridEnv
+from .families import draw_floor
 from .reward import RewardConfig
 
 __all__ = ["RadGridVectorEnv"]
@@ -33,6 +34,10 @@ _FLOOR_TABLES = ("passable", "open_moves", "reward_table", "exposure_table", "st
                  "base_obs")
 _FAILURE_NAMES = np.array([_FAILURES.get(i, "") for i in range(3)], dtype=object)
 _N_ACTIONS = len(ACTIONS)
+#: the floors of a family the vector environment keeps built, shared by its sub-environments
+#: (a single environment keeps 64 each), the least recently drawn dropped first: a floor
+#: costs about 20 ms to generate and build on a 16 x 16 family, and a few tens of kB kept
+VECTOR_FLOOR_CACHE = 2048
 
 
 class RadGridVectorEnv(VectorEnv):
@@ -103,6 +108,7 @@ class RadGridVectorEnv(VectorEnv):
         self.core.select(torch.zeros(B, dtype=torch.long))
         self.obs_dim = core.obs_dim
         self._rows = np.arange(B)
+        self._floors: dict[int, tuple] = {}
         self._floor_info = [dict(s._floor_info) for _ in range(B)]
         self.floor_seed = np.full(B, -1 if s.family is None else s.floor_seed, dtype=np.int64)
         self._width = np.full(B, s.case.grid_size, dtype=np.int64)
@@ -142,13 +148,20 @@ class RadGridVectorEnv(VectorEnv):
             k = int(k)
             if k == self.floor_seed[i]:
                 continue
-            s._use(k)  # built once, kept in the single environment's cache
-            for name in _FLOOR_TABLES:
-                getattr(self.core, name)[i] = getattr(s.core, name)[0]
-            self.core.cases[i] = s.case
-            self._floor_info[i] = dict(s._floor_info)
-            self._width[i] = s.case.grid_size
-            self._noise_high[i] = 1.0 / s.case.grid_size
+            built = self._floors.pop(k, None)
+            if built is None:  # generated and built once, then kept (shared by the lanes)
+                case, core, info = s._build(draw_floor(s.fam, k)[1])
+                built = case, [getattr(core, name)[0] for name in _FLOOR_TABLES], info
+                if len(self._floors) >= VECTOR_FLOOR_CACHE:
+                    self._floors.pop(next(iter(self._floors)))
+            self._floors[k] = built
+            case, tables, info = built
+            for name, table in zip(_FLOOR_TABLES, tables, strict=True):
+                getattr(self.core, name)[i] = table
+            self.core.cases[i] = case
+            self._floor_info[i] = dict(info)
+            self._width[i] = case.grid_size
+            self._noise_high[i] = 1.0 / case.grid_size
             self.floor_seed[i] = k
             self._floor_dirty = True
 
