@@ -23,10 +23,9 @@ def env_steps_per_second(kind: str, num_envs: int, noise: bool = True, seconds: 
     each ``infos["action_mask"]``), autoresets included, for at least ``seconds`` and
     ``min_steps`` vector steps after one untimed step. ``env_kw``: ``RadGrid-v0``'s
     arguments (``case``, ``family``, ...)."""
-    import gymnasium as gym
+    import gymnasium as gym  # here: the training bench runs without gymnasium
 
-    import raddqn  # noqa: F401  (registers RadGrid-v0)
-
+    # RadGrid-v0 is registered: importing raddqn (this module's package) registered it
     env = gym.make_vec("RadGrid-v0", num_envs=num_envs, vectorization_mode=KINDS[kind],
                        noise=noise, **env_kw)
     rng = np.random.default_rng(seed)

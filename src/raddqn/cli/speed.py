@@ -40,6 +40,7 @@ from ..study.defaults import PAPER_CASES
 from ..world.cases import get_case
 from ..world.core import observation_size
 from .common import UsageError, add_cases_flag, checked_step, positive_int, resolve_device
+from .env_speed import run_env_bench
 
 __all__ = ["add_bench_command", "main", "matmul_flops", "peak_gemm_flops"]
 
@@ -153,8 +154,6 @@ def add_bench_command(sub) -> None:
 
 def main(args) -> int:
     if getattr(args, "env", False):
-        from .env_speed import run_env_bench
-
         kw = {"family": args.env_family} if args.env_family else {"case": args.env_case}
         if args.env_split:
             if not args.env_family:

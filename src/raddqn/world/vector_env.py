@@ -13,19 +13,15 @@ seeded ``s + i`` by ``reset(seed=s)`` as ``SyncVectorEnv`` seeds its sub-environ
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-
 import numpy as np
 import torch
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from .cases import Case
-from .core import ACTIONS, OBSERVATION_NOISE, GridBatch, render_ascii
+from .core import ACTIONS, GridBatch, render_ascii
 from .env import _FAILURES, RadGridEnv
 from .families import draw_floor
-from .reward import RewardConfig
 
 __all__ = ["RadGridVectorEnv"]
 
@@ -68,33 +64,19 @@ class RadGridVectorEnv(VectorEnv):
     metadata = {"render_modes": ["ansi"], "render_fps": 4,
                 "autoreset_mode": AutoresetMode.NEXT_STEP}
 
-    def __init__(
-        self,
-        num_envs: int = 1,
-        case: str | Mapping | Case | None = None,
-        reward_mode: str = RewardConfig.mode,
-        n: float = RewardConfig.n,
-        gamma_const: float = RewardConfig.gamma_const,
-        noise: bool = OBSERVATION_NOISE,
-        max_moves: int | None = None,
-        cases_path: str | None = None,
-        render_mode: str | None = None,
-        floor: str | None = None,
-        family: str | None = None,
-        split: str | None = None,
-        observation: str | None = None,
-    ):
+    def __init__(self, num_envs: int = 1, **kwargs):
+        """``num_envs`` lanes; ``kwargs``: :class:`~raddqn.world.env.RadGridEnv`'s arguments
+        (``case``, ``floor``, ``family``, ``split``, ``observation``, ``reward_mode``, ``n``,
+        ``gamma_const``, ``noise``, ``max_moves``, ``cases_path``, ``render_mode``), checked
+        by it."""
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) \
                 or num_envs < 1:
             raise ValueError(f"RadGrid-v0: num_envs={num_envs!r}: expected a positive integer")
         # one single environment checks the arguments, builds the floor (or the family's
         # first) and keeps the family's floors cache; the lanes copy its tables
-        self._single = s = RadGridEnv(
-            case=case, reward_mode=reward_mode, n=n, gamma_const=gamma_const, noise=noise,
-            max_moves=max_moves, cases_path=cases_path, render_mode=render_mode, floor=floor,
-            family=family, split=split, observation=observation)
+        self._single = s = RadGridEnv(**kwargs)
         B = self.num_envs = int(num_envs)
-        self.noise, self.render_mode = noise, render_mode
+        self.noise, self.render_mode = s.noise, s.render_mode
         self.family, self.split, self.floor_seeds = s.family, s.split, s.floor_seeds
         self.observation = s.observation
         self.single_observation_space = s.observation_space
@@ -116,7 +98,7 @@ class RadGridVectorEnv(VectorEnv):
         self._floors_changed()
         self._rngs: list[np.random.Generator | None] = [None] * B
         self._obs = np.zeros((B, self.obs_dim), dtype=np.float32)
-        self._noise64 = np.zeros((B, self.obs_dim)) if noise else None
+        self._noise64 = np.zeros((B, self.obs_dim)) if self.noise else None
         self._autoreset = np.zeros(B, dtype=bool)
         self._started = False
 
