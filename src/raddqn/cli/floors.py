@@ -154,11 +154,9 @@ def cmd_manifest(args) -> int:
 
 def cmd_ground_truths(args) -> int:
     fams = load_families(args.families)
-    names = args.family or list(fams)
-    for name in names:
-        family_of(name, fams, args.families)
+    chosen = [family_of(name, fams, args.families) for name in args.family or list(fams)]
     try:
-        t = floor_truths(args.dir, names, args.split, load_manifest(args.manifest))
+        t = floor_truths(args.dir, chosen, args.split, load_manifest(args.manifest))
     except ValueError as e:
         raise UsageError(str(e)) from None
     write_table(t, args.out)

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..world.families import load_manifest, split_seeds
+from ..world.families import Family, family_of, load_manifest, split_seeds
 
 __all__ = ["COLUMNS", "floor_truths", "family_summary"]
 
@@ -25,16 +25,18 @@ COLUMNS = ["family", "seed", "hash", "dijkstra_steps", "dijkstra_exposure", "n_o
 
 
 def floor_truths(root, families, split: str = "test", manifest=None) -> pd.DataFrame:
-    """One row per floor of ``split`` of each family: ``root/FAMILY/ground_truth/SEED.json``
+    """One row per floor of ``split`` of each family (:class:`raddqn.world.families.Family`
+    objects, or names of the shipped table): ``root/FAMILY/ground_truth/SEED.json``
     read back (a ValueError with one line naming the file where one is missing, unreadable or
     of another floor than the manifest's)."""
     man = load_manifest() if manifest is None else manifest
     hashes = {(f, s): h for f, e in man.get("families", {}).items()
               for s, h in e.get("test_floors", [])}
     rows = []
-    for fam in families:
+    for family in families:
+        fam = family if isinstance(family, Family) else family_of(family)
         for s in split_seeds(fam, split, manifest=man):
-            path = Path(root) / fam / "ground_truth" / f"{s}.json"
+            path = Path(root) / fam.name / "ground_truth" / f"{s}.json"
             try:
                 gt = json.loads(path.read_text(encoding="utf-8"))
                 d, o, info = gt["dijkstra"], gt["optimum"], gt["floor"]
@@ -43,11 +45,11 @@ def floor_truths(root, families, split: str = "test", manifest=None) -> pd.DataF
                     from None
             except (ValueError, KeyError, TypeError) as e:
                 raise ValueError(f"{path}: not a floor's ground truth ({e})") from None
-            want = hashes.get((fam, s))
+            want = hashes.get((fam.name, s))
             if want is not None and info.get("hash") != want:
                 raise ValueError(f"{path}: floor hash {info.get('hash')} is not the manifest's "
-                                 f"{want} for {fam} seed {s} (another generator?)")
-            rows.append({"family": fam, "seed": s, "hash": info.get("hash"),
+                                 f"{want} for {fam.name} seed {s} (another generator?)")
+            rows.append({"family": fam.name, "seed": s, "hash": info.get("hash"),
                          "dijkstra_steps": d["steps"], "dijkstra_exposure": d["exposure"],
                          "n_optimal": d["n_optimal"], "method": o["method"],
                          "certified": bool(o["certified"]),

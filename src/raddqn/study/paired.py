@@ -123,13 +123,12 @@ def false_alarm_bound(p_run: float, runs: int, runs_max: int) -> float:
 
 def latest_episode(null: pd.DataFrame, runs: int, episodes: int, runs_max: int,
                    target: float) -> int:
-    """The latest episode E (0 where none: a window that cannot fire) such that, with each run diverging by E at the
-    upper confidence bound of the ``null`` runs' rate, a grid of ``runs`` runs has more than
-    ``runs_max`` of them with probability at most ``target``."""
+    """The latest episode E (0 where none: a window that cannot fire) such that, with each
+    run diverging by E at the upper confidence bound of the ``null`` runs' rate, a grid of
+    ``runs`` runs has more than ``runs_max`` of them with probability at most ``target``."""
     best = 0
     for e in range(1, episodes + 1):
-        k = int((null["diverge"] <= e).sum())
-        if false_alarm_bound(binomial_upper(k, len(null)), runs, runs_max) > target:
+        if _window_alarm(null, runs, e, runs_max) > target:
             break
         best = e
     return best

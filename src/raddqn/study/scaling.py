@@ -36,8 +36,8 @@ from ..world.floors import floor_from_dict
 from .bundle import machine_name
 from .figures import _plt
 
-__all__ = ["SIZES", "PARTS", "TIMINGS", "FIGURE", "open_floor", "measure", "fit", "exponential_claim",
-           "scaling_figure", "CLAIM"]
+__all__ = ["SIZES", "PARTS", "TIMINGS", "FIGURE", "open_floor", "measure", "fit",
+           "exponential_claim", "scaling_figure", "CLAIM"]
 
 #: the floor sides timed (N x N open floors)
 SIZES = (10, 16, 24, 32, 48, 64, 128, 256)
@@ -134,13 +134,15 @@ def measure(sizes: Sequence[int] = SIZES, limit: float = LIMIT_S,
 def fit(times: pd.DataFrame) -> pd.DataFrame:
     """Per part: the power law's exponent ``b`` (t = a P^b) and the exponential's rate ``c``
     (t = a e^(c P)) fitted to log t by least squares over the sizes of at least
-    :data:`MIN_SECONDS`, with each model's residual sum of squares of log t and the points
-    used (NaN where fewer than three)."""
+    :data:`MIN_SECONDS`, with the power law's log a (``intercept``), each model's residual sum
+    of squares of log t, the points used and their range of P (NaN where fewer than
+    three)."""
     out = []
     for part, g in times.groupby("part", sort=False):
         g = g[g["seconds"] >= MIN_SECONDS]
-        row = {"part": part, "points": len(g), "exponent": np.nan, "power_rss": np.nan,
-               "rate": np.nan, "exponential_rss": np.nan}
+        row = {"part": part, "points": len(g), "exponent": np.nan, "intercept": np.nan,
+               "power_rss": np.nan, "rate": np.nan, "exponential_rss": np.nan,
+               "p_min": g["grid_points"].min(), "p_max": g["grid_points"].max()}
         if len(g) >= 3:
             y = np.log(g["seconds"].to_numpy(float))
             p = g["grid_points"].to_numpy(float)
@@ -150,6 +152,8 @@ def fit(times: pd.DataFrame) -> pd.DataFrame:
                 rss = float(np.sum((y - A @ coef) ** 2))
                 row[f"{key}_rss"] = rss
                 row["exponent" if key == "power" else "rate"] = float(coef[1])
+                if key == "power":
+                    row["intercept"] = float(coef[0])
         out.append(row)
     return pd.DataFrame(out)
 
@@ -198,13 +202,10 @@ def scaling_figure(times: pd.DataFrame):
             continue
         label = names.get(part, part) + ("" if np.isnan(b) else f" (fit: t ~ P^{b:.2f})")
         ax.plot(g["grid_points"], g["seconds"], "-o", color=c, label=label, ms=4)
-        used = g[g["seconds"] >= MIN_SECONDS]
-        if not np.isnan(b) and len(used) >= 3:
-            p = used["grid_points"].to_numpy(float)
-            y = np.log(used["seconds"].to_numpy(float))
-            a = float(np.mean(y - b * np.log(p)))
-            xs = np.array([p.min(), p.max()])
-            ax.plot(xs, np.exp(a) * xs ** b, "--", color=c, lw=1, label="_" + part + " fit")
+        if not np.isnan(b):
+            xs = np.array([f.loc[part, "p_min"], f.loc[part, "p_max"]], dtype=float)
+            ax.plot(xs, np.exp(f.loc[part, "intercept"]) * xs ** b, "--", color=c, lw=1,
+                    label="_" + part + " fit")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("grid points P = N² (open N x N floor)")
