@@ -19,7 +19,7 @@ try:
     from raddqn.agent.hyper import Hyper
     from raddqn.agent.run_id import RUN_PATTERN, run_name, variant_name
     from raddqn.study.defaults import extra_seeds, workflow_defaults
-    from raddqn.world.core import MAX_MOVES
+    from raddqn.world.grid import MAX_MOVES
     from raddqn.world.families import load_families, split_seeds
     from raddqn.study.scaling import FIGURE as SCALING_FIGURE, TIMINGS as SCALING_TIMINGS
 except ImportError as e:

@@ -16,7 +16,7 @@ rule ground_truth:
         "../envs/raddqn.yaml"
     params:
         cases=config["cases_file"],
-        # every field of the runs' objective (raddqn.world.ground_truth.OBJECTIVE_FIELDS)
+        # every field of the runs' objective (raddqn.world.reward.OBJECTIVE_FIELDS)
         objective=lambda wc: ("--reward-mode {0.reward_mode} --n {0.reward_n} --gamma {0.gamma} "
                               "--max-moves {0.max_moves}").format(case_hyperparameters(wc.case)),
     shell:

@@ -96,8 +96,9 @@ def test_the_committed_table_is_what_the_solver_gives_on_this_machine():
     from pathlib import Path
 
     from raddqn.agent.hyper import Hyper
+    from raddqn.world.budgets import BATCH_NODE_BUDGET
     from raddqn.world.families import draw_floor, family_of, split_seeds
-    from raddqn.world.ground_truth import BATCH_NODE_BUDGET, ground_truth
+    from raddqn.world.ground_truth import ground_truth
 
     t = pd.read_csv(Path(__file__).parents[1] / "config" / "floors-test-ground-truth.csv")
     for fam, g in t.groupby("family"):

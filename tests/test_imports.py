@@ -11,9 +11,10 @@ from pathlib import Path
 import pytest
 
 PKG = Path(__file__).resolve().parents[1] / "src" / "raddqn"
-#: the layers, lowest first: the package's own modules (its data files), the world, the
-#: agent, the study, the command line
+#: the layers, lowest first: the package's own modules (its data files, atomic writes), the
+#: world, the agent, the study, the command line
 LAYERS = ("", "world", "agent", "study", "cli")
+BASE = ("data", "files")  #: the base layer's modules beside the package's __init__
 
 
 def _name(path: Path) -> str:
@@ -129,7 +130,7 @@ def test_the_walk_resolves_relative_and_absolute_imports():
 @pytest.mark.parametrize("layer", LAYERS[1:])
 def test_every_module_lives_in_a_layer(layer):
     assert any(n.startswith(layer + ".") for n in MODULES), layer
-    assert all(n in LAYERS or "." in n or n == "data" for n in MODULES if n)
+    assert all(n in LAYERS or "." in n or n in BASE for n in MODULES if n)
 
 
 def test_no_module_imports_from_a_higher_layer():
@@ -149,7 +150,7 @@ def test_no_module_imports_the_package_inside_a_function():
 
 
 def test_the_run_files_module_depends_on_the_run_types_only():
-    assert _graph()["agent.run_files"] <= {"agent.hyper", ""}
+    assert _graph()["agent.run_files"] <= {"agent.hyper", "files", ""}
 
 
 def test_the_fingerprint_reads_the_compiler_without_the_trainer():

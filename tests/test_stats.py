@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from raddqn.study.defaults import INTERVAL_METHODS
 from raddqn.study.stats import (
-    INTERVAL_METHODS,
     combination_interval,
     combination_intervals,
     convergence_episode,

@@ -46,14 +46,13 @@ import torch
 
 from ..world.core import PLANES
 from .compiler import find_compiler, version_output
-from .hyper import LOG_COLUMN, Hyper
+from .hyper import LOG_COLUMN, STEPS, Hyper
 from .replay import key_dtype
 from .train import Trainer
 
-__all__ = ["FusedTrainer", "STEPS", "fused_step_problem", "resolve_step", "load_library",
+__all__ = ["FusedTrainer", "fused_step_problem", "resolve_step", "load_library",
            "check_layout", "library_variant", "build_info", "gemm", "periods", "FLAGS"]
 
-STEPS = ("auto", "fused", "reference")  #: the trainer's step: fused where it can, or one
 FLAGS = ("-O3", "-march=native", "-ffp-contract=off", "-mprefer-vector-width=512", "-fopenmp",
          "-fno-math-errno", "-shared", "-fPIC", "-std=c++17")
 SOURCE = "fused_step.cpp"

@@ -11,6 +11,11 @@
 - :data:`LOG_FIELDS`: the per-episode log of a run, one column per field;
   :data:`LOG_COLUMN` maps a field to its column, so no code indexes the log by position.
 - :data:`RELEASE_SEEDS`: the five seeds of the authors' release.
+- :data:`STEPS` and :data:`CHECKPOINT_EVERY`: how a run trains beside its hyperparameters (the
+  training step, the checkpoints' spacing), the command line's choices and defaults.
+
+This module and those it imports need no torch (nor pandas or networkx), so that the command
+line reads these values without loading the trainer.
 """
 
 from __future__ import annotations
@@ -20,9 +25,8 @@ from dataclasses import asdict, dataclass, fields
 from typing import TYPE_CHECKING
 
 from ..world.cases import Case
-from ..world.core import MAX_MOVES, OBSERVATION_NOISE, OBSERVATIONS
-from ..world.ground_truth import OBJECTIVE_FIELDS
-from ..world.reward import GAMMA, RewardConfig
+from ..world.grid import MAX_MOVES, OBSERVATION_NOISE, OBSERVATIONS
+from ..world.reward import GAMMA, OBJECTIVE_FIELDS, RewardConfig
 from .run_id import run_name, variant_name
 
 if TYPE_CHECKING:  # annotations only: the run types need neither at run time
@@ -32,7 +36,7 @@ if TYPE_CHECKING:  # annotations only: the run types need neither at run time
 __all__ = [
     "EXPLORATIONS", "SYNCS", "VARIANTS", "variant_label", "ACTION_TYPES", "LOG_FIELDS",
     "LOG_COLUMN", "RELEASE_SEEDS", "WIN_HISTORIES", "OBJECTIVE_FIELDS", "Hyper", "RunSpec",
-    "RunResult",
+    "RunResult", "STEPS", "CHECKPOINT_EVERY",
 ]
 
 EXPLORATIONS = ("vanilla", "restricted", "partial")  #: exp_v, exp_r, exp_pr (Algorithm 1)
@@ -45,6 +49,11 @@ _SUBSCRIPT = {"exploration": {"vanilla": "v", "partial": "pr", "restricted": "r"
 ACTION_TYPES = ("random", "model", "converted")  #: the paper's r, nr, p/f
 RELEASE_SEEDS = (3007, 2111, 2010, 412, 1802)  #: the authors' release's five seeds
 WIN_HISTORIES = ("release", "clean")  #: readings of the win history (raddqn.agent.history)
+#: the trainer's step (raddqn.agent.fused.resolve_step): fused where it can, or one
+STEPS = ("auto", "fused", "reference")
+#: episodes between checkpoints of a training run (its numbers do not depend on it;
+#: raddqn.agent.run_files writes them)
+CHECKPOINT_EVERY = 500
 
 LOG_FIELDS = (
     "steps", "win", "return", "discounted_return", "epsilon", "n_random", "n_model",
@@ -101,8 +110,8 @@ class Hyper:
     adam_betas: tuple[float, float] = (0.9, 0.999)
     adam_eps: float = 1e-8
     chunk: int = 128  #: ticks per refill of each run's random streams (part of the stream)
-    #: what the network sees (raddqn.world.core.OBSERVATIONS): "sources", the paper's (K + 2)
-    #: planes, or "planes", the six fixed planes of raddqn.world.core.PLANES whatever the
+    #: what the network sees (raddqn.world.grid.OBSERVATIONS): "sources", the paper's (K + 2)
+    #: planes, or "planes", the six fixed planes of raddqn.world.grid.PLANES whatever the
     #: number of sources (one network for floors of different source counts). Left out of
     #: to_dict() at its default, so that runs of the paper's observation write the same files
     observation: str = "sources"

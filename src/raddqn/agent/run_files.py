@@ -35,34 +35,19 @@ import pandas as pd
 import torch
 
 from .. import __version__
+from ..files import atomic_write
 from .hyper import LOG_COLUMN, LOG_FIELDS
 
-__all__ = ["EPISODE_COLUMNS", "atomic_write", "write_run", "load_episodes",
+__all__ = ["EPISODE_COLUMNS", "write_run", "load_episodes",
            "episode_paths", "save_checkpoint", "load_checkpoint", "CHECKPOINT", "PROGRESS",
-           "write_progress", "run_progress", "write_greedy", "CheckpointError",
-           "CHECKPOINT_EVERY"]
+           "write_progress", "run_progress", "write_greedy", "CheckpointError"]
 
 EPISODE_COLUMNS = (
     "episode", "steps", "win", "return", "discounted_return", "return_per_step", "epsilon",
     "n_random", "n_model", "n_converted", "sync_fast", "sync_slow", "sync_regular", "mean_loss",
 )
 CHECKPOINT = "checkpoint.pt"
-#: episodes between checkpoints of a training run (its numbers do not depend on it)
-CHECKPOINT_EVERY = 500
 PROGRESS = "progress.json"
-
-
-def atomic_write(path: Path, write) -> None:
-    """Call ``write(tmp_path)`` then rename the temporary file onto ``path``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
 
 
 def _write_text(path: Path, text: str) -> None:

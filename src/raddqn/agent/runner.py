@@ -21,7 +21,7 @@ from . import run_files as rio
 from .fingerprint import machine_fingerprint
 from .fused import FusedTrainer, resolve_step
 from .greedy import greedy_summary
-from .hyper import Hyper, RunResult, RunSpec
+from .hyper import CHECKPOINT_EVERY, Hyper, RunResult, RunSpec
 from .train import Trainer
 
 __all__ = ["train_runs"]
@@ -41,7 +41,7 @@ def train_runs(
     cases_path=None,
     device: str = "cpu",
     out_dirs: Sequence | None = None,
-    checkpoint_every: int = rio.CHECKPOINT_EVERY,
+    checkpoint_every: int = CHECKPOINT_EVERY,
     progress: Callable[[Trainer], None] | None = None,
     meta: dict | None = None,
     note_every: float = 30.0,

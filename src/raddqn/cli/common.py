@@ -13,10 +13,11 @@ from pathlib import Path
 import torch
 import yaml
 
-from ..agent.fused import STEPS, resolve_step
+from ..agent.fused import resolve_step
+from ..agent.hyper import STEPS
+from ..world.budgets import DEFAULT_TIME_BUDGET
 from ..world.cases import _one_line, get_case
 from ..world.floors import load_floor
-from ..world.ground_truth import DEFAULT_TIME_BUDGET
 from ..world.reward import MODES, RewardConfig
 
 __all__ = ["EXIT_USAGE", "print_floor_contents", "SEED_LIMIT", "UsageError", "Parser", "positive_int", "nonnegative_int",

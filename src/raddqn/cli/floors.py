@@ -18,13 +18,12 @@ import yaml
 from tqdm import tqdm
 
 from ..agent.hyper import Hyper
-from ..agent.run_files import atomic_write
+from ..files import atomic_write, write_table
 from ..study.defaults import PAPER_CASES
-from ..study.figures import draw_floor_map
+from ..study.drawing import draw_floor_map
 from ..study.floor_truths import family_summary, floor_truths
-from ..study.summary import write_table
+from ..world.budgets import BATCH_NODE_BUDGET
 from ..world.cases import get_case
-from ..world.core import render_ascii
 from ..world.families import (
     default_families_path,
     default_manifest_path,
@@ -38,7 +37,8 @@ from ..world.families import (
     split_seeds,
 )
 from ..world.floors import floor_hash
-from ..world.ground_truth import BATCH_NODE_BUDGET, dijkstra, ground_truth
+from ..world.grid import render_ascii
+from ..world.ground_truth import dijkstra, ground_truth
 from .common import (
     UsageError,
     add_budget_flags,

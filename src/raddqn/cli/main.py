@@ -19,16 +19,25 @@ import yaml
 from tqdm import tqdm
 
 from .. import __version__
-from ..agent.hyper import EXPLORATIONS, LOG_COLUMN, RELEASE_SEEDS, SYNCS, Hyper, RunSpec
-from ..agent.run_files import CHECKPOINT_EVERY, CheckpointError
+from ..agent.hyper import (
+    CHECKPOINT_EVERY,
+    EXPLORATIONS,
+    LOG_COLUMN,
+    RELEASE_SEEDS,
+    SYNCS,
+    Hyper,
+    RunSpec,
+)
+from ..agent.run_files import CheckpointError
 from ..agent.run_id import RunId
 from ..agent.runner import train_runs
 from ..study.release_log import agreement, format_updates, read_log, read_log_syncs, replay_sync
+from ..world.budgets import DEFAULT_NODE_BUDGET
 from ..world.cases import Case, CaseError, get_case, load_catalogue
-from ..world.core import render_ascii
 from ..world.families import floor_info
 from ..world.floors import FloorError, load_floor
-from ..world.ground_truth import DEFAULT_NODE_BUDGET, ground_truth
+from ..world.grid import render_ascii
+from ..world.ground_truth import ground_truth
 from ..world.reward import RewardConfig, exposure_field
 from .common import (
     EXIT_USAGE,

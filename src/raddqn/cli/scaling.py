@@ -13,18 +13,18 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..agent.run_files import atomic_write
+from ..files import atomic_write
+from ..study.defaults import SCALING_LIMIT_S as LIMIT_S
+from ..study.defaults import SCALING_SIZES as SIZES
 from ..study.figure_data import write_figure_data
 from ..study.scaling import (
     CLAIM,
-    LIMIT_S,
-    SIZES,
     exponential_claim,
     fit,
     measure,
     scaling_figure,
 )
-from ..world.ground_truth import DEFAULT_TIME_BUDGET
+from ..world.budgets import DEFAULT_TIME_BUDGET
 from .common import UsageError
 
 __all__ = ["add_scaling_command", "read_timings"]

@@ -38,7 +38,7 @@ from ..agent.runner import train_runs
 from ..agent.train import Trainer
 from ..study.defaults import PAPER_CASES
 from ..world.cases import get_case
-from ..world.core import observation_size
+from ..world.grid import observation_size
 from .common import UsageError, add_cases_flag, checked_step, positive_int, resolve_device
 from .env_speed import run_env_bench
 

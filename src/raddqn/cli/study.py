@@ -24,8 +24,9 @@ from ..agent.fingerprint import describe, fingerprint_id, machine_fingerprint
 from ..agent.fused import resolve_step
 from ..agent.greedy import recompute_greedy
 from ..agent.hyper import EXPLORATIONS, RELEASE_SEEDS, SYNCS, VARIANTS
-from ..agent.run_files import atomic_write, run_progress, write_greedy
+from ..agent.run_files import run_progress, write_greedy
 from ..data import data_file
+from ..files import atomic_write, write_table
 from ..study.bundle import BundleError, make_bundle, verify
 from ..study.check import METRICS as CHECK_METRICS
 from ..study.check import (
@@ -47,6 +48,7 @@ from ..study.defaults import (
     BOOTSTRAP_SEED,
     CONFIDENCE,
     COVERAGE_DRAWS,
+    COVERAGE_POPULATION,
     COVERAGE_RESAMPLES,
     COVERAGE_SEED,
     DNC_LAST_EPISODES,
@@ -55,6 +57,7 @@ from ..study.defaults import (
     FIGURE_VARIANT,
     GREEDY_METHOD,
     INTERVAL_METHOD,
+    INTERVAL_METHODS,
     PAPER_CASES,
     PAPER_TOLERANCE,
     STABILITY_LEVEL,
@@ -68,8 +71,7 @@ from ..study.fidelity import to_markdown as fidelity_markdown
 from ..study.figures import FIGURES, Results, draw
 from ..study.paired import EXACT_COLUMNS, RUN_KEYS, judge, load_limits, paired_runs
 from ..study.power import check_power
-from ..study.stats import INTERVAL_METHODS
-from ..study.summary import summarize_case, write_table
+from ..study.summary import summarize_case
 from ..study.tables import INTERVAL_NAMES, METRICS, read_paper_table, table2, to_latex, to_markdown
 from ..world.cases import get_case
 from .common import UsageError, add_cases_flag, nonnegative_int, positive_int, probability
@@ -178,9 +180,6 @@ def cmd_compare(args) -> int:
                             read_timings(args.scaling) if args.scaling else None)
     atomic_write(Path(args.out), lambda p: Path(p).write_text(text))
     return 0
-
-
-COVERAGE_POPULATION = "benchmarks/data/coverage_population.csv"  #: raddqn coverage's default
 
 
 def cmd_coverage(args) -> int:

@@ -32,7 +32,7 @@ import numpy as np
 import pandas as pd
 
 from ..agent.fingerprint import FIELDS
-from ..agent.run_files import atomic_write
+from ..files import atomic_write
 
 __all__ = ["METRICS", "GROUP", "numbers", "exact_entry", "check_exact", "check_statistical",
            "statistical_reference", "omnibus", "format_check", "load_statistical",

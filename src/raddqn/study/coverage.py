@@ -2,7 +2,7 @@
 simulation from runs we have (``raddqn coverage``).
 
 Each population stands for "the values a cell's seeds could take"; a draw takes the study's
-number of seeds from it (with replacement), every method of :data:`raddqn.study.stats.INTERVAL_METHODS`
+number of seeds from it (with replacement), every method of :data:`raddqn.study.defaults.INTERVAL_METHODS`
 builds its interval, and the coverage is the share of draws whose interval holds the
 population's mean. The populations, each from the committed bundle unless said otherwise:
 
@@ -51,8 +51,9 @@ from .defaults import (
     COVERAGE_MAX_INFINITE,
     COVERAGE_RESAMPLES,
     COVERAGE_SEED,
+    INTERVAL_METHODS,
 )
-from .stats import INTERVAL_METHODS, combination_intervals
+from .stats import combination_intervals
 
 __all__ = ["STATISTICS", "POPULATIONS", "EARLY_CASES", "coverage_table", "choose", "to_markdown"]
 

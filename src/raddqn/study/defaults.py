@@ -9,8 +9,7 @@ The hyperparameters (Table I, the episode count among them) and the release's se
 
 from __future__ import annotations
 
-from ..agent.hyper import EXPLORATIONS, RELEASE_SEEDS, SYNCS, Hyper
-from ..agent.run_files import CHECKPOINT_EVERY
+from ..agent.hyper import CHECKPOINT_EVERY, EXPLORATIONS, RELEASE_SEEDS, SYNCS, Hyper
 
 __all__ = ["PAPER_CASES", "TABLE2_CASES", "WINDOW", "DNC_LAST_EPISODES", "DNC_MIN_WIN_RATE",
            "BOOTSTRAP_RESAMPLES", "CONFIDENCE", "BOOTSTRAP_SEED", "INTERVAL_METHOD", "GREEDY_METHOD", "EFFECT_METHOD",
@@ -19,7 +18,8 @@ __all__ = ["PAPER_CASES", "TABLE2_CASES", "WINDOW", "DNC_LAST_EPISODES", "DNC_MI
            "COVERAGE_SEED", "COVERAGE_MAX_INFINITE", "DECIDE_SEEDS", "DECIDE_RESAMPLES", "RUN_CORE_SECONDS",
            "EXTRA_RUNS_BUDGET", "PAPER_TOLERANCE",
            "FIGURE_VARIANT", "CHECKPOINT_EVERY", "EXTRA_SEED_START", "EXTRA_SEEDS", "extra_seeds",
-           "EARLY_FRACTION", "NEAR", "workflow_defaults"]
+           "EARLY_FRACTION", "NEAR", "INTERVAL_METHODS", "COVERAGE_POPULATION", "SCALING_SIZES",
+           "SCALING_LIMIT_S", "workflow_defaults"]
 
 #: the paper's eight scenarios: Cases I-V (Table II's rows) and the strength variations V1-V3
 PAPER_CASES = ("case1", "case2", "case3", "case4", "case5", "v1", "v2", "v3")
@@ -32,7 +32,7 @@ WINDOW = 100
 DNC_LAST_EPISODES = 500
 DNC_MIN_WIN_RATE = 0.5
 CONFIDENCE = 0.95  #: level of every confidence interval
-#: the methods of the confidence intervals over seeds (raddqn.study.stats.INTERVAL_METHODS), each
+#: the methods of the confidence intervals over seeds (of INTERVAL_METHODS, below), each
 #: chosen for its statistic by the coverage measured with ``raddqn coverage``
 #: (raddqn.study.coverage.choose; the numbers: docs/results.md#how-sure-the-intervals-are):
 #: INTERVAL_METHOD for a mean over seeds of the mean reward per step (Table II, the V1-V3
@@ -43,6 +43,8 @@ CONFIDENCE = 0.95  #: level of every confidence interval
 INTERVAL_METHOD = "t"
 GREEDY_METHOD = "t"
 EFFECT_METHOD = "bootstrap-t"
+#: the interval methods raddqn.study.stats.combination_intervals knows
+INTERVAL_METHODS = ("t", "percentile", "bca", "bootstrap-t")
 BOOTSTRAP_RESAMPLES = 10000  #: resamples of an interval by a bootstrap method (not ``t``)
 BOOTSTRAP_SEED = 0  #: the seed of those resamples
 #: a verdict of the paper comparison is printed only when at least STABILITY_LEVEL of
@@ -65,6 +67,8 @@ EXTRA_RUNS_BUDGET = 240
 COVERAGE_DRAWS = 20000
 COVERAGE_RESAMPLES = 2000
 COVERAGE_SEED = 29
+#: raddqn coverage's population: one cell trained with many seeds (its per-run summary)
+COVERAGE_POPULATION = "benchmarks/data/coverage_population.csv"
 #: ... and the share of a population's draws in which a method's interval may be infinite for
 #: the method to be chosen (raddqn.study.coverage.choose)
 COVERAGE_MAX_INFINITE = 0.01
@@ -83,6 +87,10 @@ FIGURE_VARIANT = "best"
 #: are not among the study's ``seeds`` (raddqn.study.defaults.extra_seeds)
 EXTRA_SEED_START = 10001
 EXTRA_SEEDS = {"cases": [], "count": 0}
+#: raddqn scaling measure (raddqn.study.scaling): the floor sides timed (N x N open floors),
+#: and the time after which a part is timed on no larger size (seconds)
+SCALING_SIZES = (10, 16, 24, 32, 48, 64, 128, 256)
+SCALING_LIMIT_S = 60.0
 
 
 def extra_seeds(count: int, seeds=RELEASE_SEEDS) -> list[int]:

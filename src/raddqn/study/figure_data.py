@@ -41,19 +41,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..agent.run_files import atomic_write
+from ..files import atomic_write
+from .drawing import BAND, NAME, SKIP  # the tags the figures set on what they draw
 
-__all__ = ["COLUMNS", "BAND", "figure_data", "write_figure_data"]
+__all__ = ["COLUMNS", "figure_data", "write_figure_data"]
 
 COLUMNS = ["panel", "element", "label", "x", "y", "value", "lo", "hi", "width", "style",
            "colour", "text"]
-#: attribute that ties a mean line to its band: ``(lo, hi)`` arrays, set where it is drawn
-BAND = "raddqn_band"
-#: attribute that names, in the table only, an artist that has no legend entry
-NAME = "raddqn_name"
-#: attribute that marks an artist whose values already sit in other rows (a band's polygon,
-#: an error bar's caps)
-SKIP = "raddqn_skip"
 
 
 def _label(artist) -> str:

@@ -24,27 +24,35 @@ import numpy as np
 import pandas as pd
 
 from ..agent.hyper import VARIANTS, variant_label
-from ..agent.run_files import atomic_write
 from ..agent.run_id import RunId
+from ..files import atomic_write
 from ..world.cases import get_case
 from ..world.reward import RewardConfig, exposure_field, path_exposure, reward_field
 from .defaults import CONFIDENCE, FIGURE_VARIANT, INTERVAL_METHOD, PAPER_CASES, WINDOW
-from .figure_data import BAND, NAME, SKIP, write_figure_data
+from .drawing import (
+    BAND,
+    DIJKSTRA,
+    DIJKSTRA_STYLES,
+    NAME,
+    OPTIMUM,
+    SKIP,
+    TRAINED,
+    _exposure,
+    _field,
+    _marks,
+    _path,
+    _plt,
+)
+from .figure_data import write_figure_data
 from .stats import combination_intervals, moving_average
 from .tables import CASE_LABELS, table2
 
-__all__ = ["FIGURES", "CAPTIONS", "Results", "draw", "draw_floor_map", "floor_map"]
+__all__ = ["FIGURES", "CAPTIONS", "Results", "draw"]
 
 #: one colour per exploration; S_v solid, S_improv dashed (training-compare figures)
 EXPLORATION_COLOURS = {"vanilla": "#616161", "partial": "#1565c0", "restricted": "#c62828"}
 SYNC_STYLES = {"vanilla": "-", "improvised": "--"}
 COLOURS = {v: EXPLORATION_COLOURS[v[0]] for v in VARIANTS}
-#: the paths, drawn alike in every figure: Dijkstra (tied paths: solid, dashed, dotted), the
-#: certified optimum of the agent's objective, the trained greedy path
-DIJKSTRA = {"color": "cyan"}
-DIJKSTRA_STYLES = ("-", "--", ":")
-OPTIMUM = {"color": "lime", "ls": "--"}
-TRAINED = {"color": "black", "ls": "--"}  # with a white outline, visible on dark and light cells
 
 
 def episodes_file(summary_dir) -> Path:
@@ -115,43 +123,6 @@ class Results:
 
 
 # -------------------------------------------------------------------------------- helpers --
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    plt.rcParams.update({"figure.dpi": 110, "savefig.dpi": 150, "font.size": 9,
-                         "axes.titlesize": 10})
-    return plt
-
-
-def _grid_axes(ax, n, m=None):
-    m = n if m is None else m
-    ax.set_xlim(-0.5, n - 0.5)
-    ax.set_ylim(-0.5, m - 0.5)
-    ax.set_xticks(range(n))
-    ax.set_yticks(range(m))
-    ax.set_xlabel("x (cell)")
-    ax.set_ylabel("y (cell)")
-    ax.set_aspect("equal")
-
-
-def _marks(ax, case, colour="white", strengths=False):
-    for (x, y), t in ((case.start, "S"), (case.exit, "E")):
-        ax.text(x, y, t, ha="center", va="center", fontsize=11, fontweight="bold", color=colour,
-                bbox={"boxstyle": "round,pad=0.15", "fc": "black", "alpha": 0.5, "lw": 0})
-    for s in case.sources:
-        (star,) = ax.plot(*s.pos, marker="*", ms=13, color="yellow", mec="black", mew=0.8,
-                          ls="none")
-        setattr(star, NAME, f"source {s.name} (strength {s.strength:g})")
-        if strengths:
-            ax.annotate(f"{s.name} ({s.strength:g})", s.pos, xytext=(0, -13),
-                        textcoords="offset points", ha="center", fontsize=7, color="black",
-                        bbox={"boxstyle": "round,pad=0.12", "fc": "yellow", "alpha": 0.85,
-                              "lw": 0})
-
-
 def _no_data(ax, text):
     """Say in words why a panel is empty."""
     ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", fontsize=9,
@@ -159,44 +130,6 @@ def _no_data(ax, text):
     if not ax.images:  # no field under it: no axis scale either
         ax.set_xticks([])
         ax.set_yticks([])
-
-
-def _field(ax, fig, case, values, label, log=True, cmap="magma", vmin=None, vmax=None):
-    from matplotlib.colors import LogNorm
-
-    v = np.where(np.isfinite(values), values, np.nan)
-    for x, y in case.walls:  # walls are drawn like sources' cells: dark, no value
-        v[y, x] = np.nan
-    m = np.ma.masked_invalid(v)
-    pos = m[m > 0]
-    norm = LogNorm(vmin=max(pos.min(), 1e-3), vmax=pos.max()) if log and pos.size else None
-    kw = {} if norm is not None else {"vmin": vmin, "vmax": vmax}
-    cm = _plt().get_cmap(cmap).with_extremes(bad="#2b2b2b")
-    n, rows = case.width, case.height
-    im = ax.imshow(m, origin="lower", extent=(-0.5, n - 0.5, -0.5, rows - 0.5), cmap=cm,
-                   norm=norm, **kw)
-    if m.count():  # an empty field (vanilla exploration's converted moves) gets no scale
-        fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04, label=label)
-    _grid_axes(ax, n, rows)
-    return im
-
-
-def _exposure(ax, fig, case):
-    return _field(ax, fig, case, exposure_field(case), "exposure Σ S$_i$/d$^2$ (a.u.)")
-
-
-def _path(ax, path, outline=False, name=None, **kw):
-    """Draw a path of cells; ``name`` names an unlabelled one in the source data."""
-    from matplotlib import patheffects
-
-    p = np.asarray(path)
-    style = {"marker": "o", "ms": 3.5, "lw": 1.6, **kw}
-    if outline:  # a white rim keeps a dark line visible on dark cells
-        style["path_effects"] = [patheffects.withStroke(linewidth=style["lw"] + 1.8,
-                                                        foreground="white")]
-    (line,) = ax.plot(p[:, 0], p[:, 1], **style)
-    if name is not None:
-        setattr(line, NAME, name)
 
 
 def _ground_truth_paths(ax, gt, dijkstra_label="Dijkstra path"):
@@ -807,56 +740,6 @@ CAPTIONS = {
     "variant over all seeds (black, offset slightly); best as in Table II: the highest mean "
     "reward per step among the variants that are not DNC.",
 }
-
-
-def floor_map(case, dijkstra: dict, title: str | None = None):
-    """A floor drawn like Fig. 3a: the exposure field (log scale, a.u.), the walls (grey),
-    the sources with their strengths, S, E and the Dijkstra path(s) (``dijkstra``: the dict
-    of :func:`raddqn.world.ground_truth.dijkstra`)."""
-    from matplotlib.colors import ListedColormap
-    from matplotlib.patches import Patch
-    from matplotlib.ticker import MaxNLocator
-
-    plt = _plt()
-    n, rows = case.width, case.height
-    side = min(11.0, 3.2 + 0.2 * max(n, rows))
-    fig, ax = plt.subplots(figsize=(side * n / max(n, rows) + 1.4, side * rows / max(n, rows)))
-    _exposure(ax, fig, case)
-    if case.walls:
-        wall = np.zeros(case.shape)
-        for x, y in case.walls:
-            wall[y, x] = 1
-        ax.imshow(np.ma.masked_equal(wall, 0), origin="lower", cmap=ListedColormap(["#b0b0b0"]),
-                  extent=(-0.5, n - 0.5, -0.5, rows - 0.5), vmin=0, vmax=1)
-    paths = dijkstra["paths"] or [dijkstra["path"]]
-    for i, path in enumerate(paths[:3]):
-        _path(ax, path, **DIJKSTRA, ls=DIJKSTRA_STYLES[i],
-              label="Dijkstra path" + (f" {i + 1} of {dijkstra['n_optimal']}"
-                                       if dijkstra["n_optimal"] > 1 else "")
-              + f" (exposure {dijkstra['exposure']:.2f}, {dijkstra['steps']} moves)"
-              if i == 0 else None)
-    _marks(ax, case, strengths=True)
-    handles, _ = ax.get_legend_handles_labels()
-    if case.walls:
-        shield = ("" if case.transmission is None
-                  else f", transmission {case.transmission:g} per wall cell")
-        handles.append(Patch(fc="#b0b0b0", ec="none", label=f"wall{shield}"))
-    handles.append(Patch(fc="#2b2b2b", ec="none", label="source cell (strength in a.u.)"))
-    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.08), fontsize=7,
-              ncol=1, frameon=False)
-    if max(n, rows) > 16:  # one tick a cell would crowd the axes
-        ax.xaxis.set_major_locator(MaxNLocator(10, integer=True))
-        ax.yaxis.set_major_locator(MaxNLocator(10, integer=True))
-    ax.set_title(title or f"{case.id}: exposure and the Dijkstra path")
-    fig.tight_layout()
-    return fig
-
-
-def draw_floor_map(case, dijkstra: dict, out, title: str | None = None) -> None:
-    """:func:`floor_map` into the PNG ``out``, written atomically."""
-    fig = floor_map(case, dijkstra, title)
-    atomic_write(Path(out), lambda t: fig.savefig(t, format="png", bbox_inches="tight"))
-    _plt().close(fig)
 
 
 def caption(name: str, window: int, variant: str) -> str:

@@ -38,7 +38,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from ..agent.run_files import atomic_write
+from ..files import atomic_write
 
 __all__ = ["EXACT_COLUMNS", "RUN_KEYS", "paired_runs", "judge", "calibrate", "latest_episode",
            "window_bound", "load_limits", "write_limits", "false_alarm_bound", "binomial_upper"]

@@ -36,6 +36,7 @@ import yaml
 from ..agent.fingerprint import describe, fingerprint_id
 from ..agent.hyper import VARIANTS, Hyper
 from ..agent.run_id import RunId
+from ..files import write_table
 from ..world.cases import get_case
 from ..world.ground_truth import ground_truth
 from .check import (
@@ -61,7 +62,7 @@ from .paired import (
     window_bound,
     write_limits,
 )
-from .summary import summarize_case, write_table
+from .summary import summarize_case
 
 __all__ = ["PANEL", "run_grid", "check_power"]
 

@@ -32,18 +32,16 @@ import numpy as np
 import pandas as pd
 
 from ..world import ground_truth as gt
+from ..world.budgets import DEFAULT_TIME_BUDGET
 from ..world.floors import floor_from_dict
 from .bundle import machine_name
-from .figures import _plt
+from .defaults import SCALING_LIMIT_S, SCALING_SIZES
+from .drawing import _plt
 
-__all__ = ["SIZES", "PARTS", "TIMINGS", "FIGURE", "open_floor", "measure", "fit",
+__all__ = ["PARTS", "TIMINGS", "FIGURE", "open_floor", "measure", "fit",
            "exponential_claim", "scaling_figure", "CLAIM"]
 
-#: the floor sides timed (N x N open floors)
-SIZES = (10, 16, 24, 32, 48, 64, 128, 256)
 PARTS = ("dijkstra", "tied paths", "optimum")
-#: stop timing a part once one size took longer than this (seconds)
-LIMIT_S = 60.0
 #: the shortest time that enters a fit (seconds)
 MIN_SECONDS = 1e-3
 #: the committed timings (``raddqn scaling measure --out``), from which the workflow draws the
@@ -79,8 +77,8 @@ def _timed(fn: Callable[[], object], min_total: float = 0.2, most: int = 20):
     return best, out, calls
 
 
-def measure(sizes: Sequence[int] = SIZES, limit: float = LIMIT_S,
-            time_budget: float | None = gt.DEFAULT_TIME_BUDGET,
+def measure(sizes: Sequence[int] = SCALING_SIZES, limit: float = SCALING_LIMIT_S,
+            time_budget: float | None = DEFAULT_TIME_BUDGET,
             say: Callable[[str], None] = print) -> pd.DataFrame:
     """One row per part and size timed: ``part``, ``n``, ``grid_points``, ``seconds`` (the
     fastest of the calls made), ``calls``, and for the optimum ``certified``, ``method`` and

@@ -6,7 +6,7 @@ comparison's effects, the figures' bands) comes from :func:`combination_interval
 :data:`raddqn.study.defaults.CONFIDENCE`, by the method :mod:`raddqn.study.defaults` sets for its statistic
 (``INTERVAL_METHOD``, ``GREEDY_METHOD``, ``EFFECT_METHOD``), each chosen by
 measured coverage (:mod:`raddqn.study.coverage`, ``raddqn coverage``; the numbers are in
-``docs/results.md``) among :data:`INTERVAL_METHODS`:
+``docs/results.md``) among :data:`raddqn.study.defaults.INTERVAL_METHODS`:
 
 - ``t``: Student's t interval of a mean, and for a weighted sum of the means of several samples
   the Welch-Satterthwaite t interval (the quantile from ``scipy.stats.t``; scipy has no
@@ -32,14 +32,17 @@ from collections.abc import Sequence
 import numpy as np
 from scipy import stats as _st
 
-from .defaults import BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, CONFIDENCE, INTERVAL_METHOD
+from .defaults import (
+    BOOTSTRAP_RESAMPLES,
+    BOOTSTRAP_SEED,
+    CONFIDENCE,
+    INTERVAL_METHOD,
+    INTERVAL_METHODS,
+)
 
-__all__ = ["INTERVAL_METHODS", "iqm", "mean_interval", "combination_interval",
+__all__ = ["iqm", "mean_interval", "combination_interval",
            "combination_intervals", "kendall_tau", "moving_average", "convergence_episode"]
 
-#: the interval methods :func:`combination_intervals` knows (the study's is
-#: :data:`raddqn.study.defaults.INTERVAL_METHOD`)
-INTERVAL_METHODS = ("t", "percentile", "bca", "bootstrap-t")
 _SCIPY = {"percentile": "percentile", "bca": "BCa"}
 _BATCH = 1000  #: bootstrap resamples evaluated at once (memory: rows x batch floats a sample)
 _HUGE = np.finfo(float).max / 4
@@ -61,7 +64,7 @@ def combination_intervals(samples, weights, confidence: float = CONFIDENCE,
                           method: str = INTERVAL_METHOD, resamples: int = BOOTSTRAP_RESAMPLES,
                           seed: int = BOOTSTRAP_SEED):
     """The estimate ``sum_k weights[k] * mean(samples[k])`` and its ``confidence`` interval by
-    ``method`` (one of :data:`INTERVAL_METHODS`), for many data sets at once.
+    ``method`` (one of :data:`~raddqn.study.defaults.INTERVAL_METHODS`), for many data sets at once.
 
     ``samples``: k arrays of shape (rows, n_k), row r of each holding the n_k values of data set
     r (a Table II cell: k = 1, weight 1, n = its seeds; the early-rise effect: k = 6 cells,

@@ -21,12 +21,12 @@ import pandas as pd
 
 from ..agent.fingerprint import fingerprint_id
 from ..agent.hyper import Hyper
-from ..agent.run_files import atomic_write, episode_paths
+from ..agent.run_files import episode_paths
 from .defaults import DNC_LAST_EPISODES, DNC_MIN_WIN_RATE, EARLY_FRACTION, NEAR, WINDOW
 from .metrics import frechet_many
 from .stats import convergence_episode, moving_average
 
-__all__ = ["KEYS", "summarize_run", "summarize_case", "write_table"]
+__all__ = ["KEYS", "summarize_run", "summarize_case"]
 
 KEYS = ["case", "exploration", "sync", "seed"]
 
@@ -133,10 +133,3 @@ def summarize_case(run_dirs: Sequence, gt: dict, window: int = WINDOW,
         eps.append(ep)
     runs = pd.DataFrame(rows).sort_values(KEYS, kind="stable").reset_index(drop=True)
     return runs, pd.concat(eps, ignore_index=True)
-
-
-def write_table(df: pd.DataFrame, path) -> None:
-    """Write a CSV (gzip-compressed when the name ends in .gz) atomically."""
-    comp = "gzip" if str(path).endswith(".gz") else None
-    atomic_write(Path(path), lambda t: df.to_csv(t, index=False, compression=comp,
-                                                 float_format="%.10g"))

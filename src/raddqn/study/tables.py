@@ -29,8 +29,9 @@ from .defaults import (
     CONFIDENCE,
     GREEDY_METHOD,
     INTERVAL_METHOD,
+    INTERVAL_METHODS,
 )
-from .stats import INTERVAL_METHODS, combination_intervals
+from .stats import combination_intervals
 
 __all__ = ["CASE_LABELS", "METRICS", "INTERVAL_NAMES", "cell_statistics", "table2",
            "resampled_table2", "best_variants", "cis_overlap", "fmt",

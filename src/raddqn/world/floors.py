@@ -20,15 +20,15 @@ import json
 import math
 import os
 import re
+from collections import deque
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import networkx as nx
 import yaml
 
 from .cases import Case, CaseError, Source, _one_line, get_case
-from .core import ACTIONS, MAX_MOVES
+from .grid import ACTIONS, MAX_MOVES
 
 __all__ = ["FLOOR_KEYS", "FloorError", "canonical_floor", "fewest_moves", "floor_from_dict",
            "floor_hash", "load_floor", "resolve_case"]
@@ -111,21 +111,25 @@ def _size(p: _Problems, d: Mapping) -> tuple[int, int] | None:
 
 
 def fewest_moves(case: Case) -> int | None:
-    """The fewest moves from S to E over passable cells (the 8 moves; networkx's
-    breadth-first search), or None when E cannot be reached at all."""
+    """The fewest moves from S to E over passable cells (the 8 moves; a breadth-first
+    search), or None when E cannot be reached at all (or S or E is not passable)."""
     blocked = case.impassable
-    g = nx.Graph()
-    cells = [(x, y) for y in range(case.height) for x in range(case.width)
-             if (x, y) not in blocked]
-    g.add_nodes_from(cells)
-    for x, y in cells:
-        for dx, dy in ACTIONS:
-            if (x + dx, y + dy) in g:
-                g.add_edge((x, y), (x + dx, y + dy))
-    try:
-        return nx.shortest_path_length(g, case.start, case.exit)
-    except (nx.NetworkXNoPath, nx.NodeNotFound):
+    if case.start in blocked or case.exit in blocked:
         return None
+    moves = {case.start: 0}
+    todo = deque([case.start])
+    while todo:
+        cell = todo.popleft()
+        if cell == case.exit:
+            return moves[cell]
+        x, y = cell
+        for dx, dy in ACTIONS:
+            nxt = (x + dx, y + dy)
+            if (nxt not in moves and 0 <= nxt[0] < case.width and 0 <= nxt[1] < case.height
+                    and nxt not in blocked):
+                moves[nxt] = moves[cell] + 1
+                todo.append(nxt)
+    return None
 
 
 def canonical_floor(case: Case) -> dict[str, Any]:

@@ -29,34 +29,24 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
+from .budgets import DEFAULT_NODE_BUDGET, DEFAULT_TIME_BUDGET
 from .cases import Case
-from .core import ACTIONS, MAX_MOVES, neighbour_table
+from .grid import ACTIONS, MAX_MOVES, neighbour_table
 from .reward import (
     GAMMA,
     RewardConfig,
     discounted_return,
     exposure_field,
+    objective,
     path_exposure,
     path_rewards,
     reward_field,
 )
 
-__all__ = ["graph", "dijkstra", "optimum", "ground_truth", "objective", "DEFAULT_NODE_BUDGET",
-           "BATCH_NODE_BUDGET", "DEFAULT_TIME_BUDGET", "OBJECTIVE_FIELDS"]
-
-#: the fields that define the agent's objective (reward, discount, move limit): a ground truth
-#: is comparable with a run only when they agree (:func:`ground_truth` records them)
-OBJECTIVE_FIELDS = ("reward_mode", "reward_n", "gamma", "max_moves")
+__all__ = ["graph", "dijkstra", "optimum", "ground_truth"]
 
 #: Relative tolerance under which two path exposures count as tied.
 TIE_RTOL = 1e-9
-#: Search nodes the branch-and-bound may expand before it gives up (and says so).
-DEFAULT_NODE_BUDGET = 2_000_000
-#: The node budget per floor where many floors are solved in one go (``raddqn floors solve``:
-#: a family's 100 test floors in minutes, not hours)
-BATCH_NODE_BUDGET = 250_000
-#: Seconds the branch-and-bound may search before it gives up (and says so); None: no limit.
-DEFAULT_TIME_BUDGET = 60.0
 #: Most entries (history states x moves left) of one relaxation table of the branch and bound:
 #: a longer history is used only while its table fits (memory and build time on big floors)
 HISTORY_ENTRIES_MAX = 10_000_000
@@ -443,10 +433,11 @@ def ground_truth(case: Case, hyper=None, node_budget: int = DEFAULT_NODE_BUDGET,
     """Both ground truths of a case (paper sections II-B and II-C) for the objective of runs
     trained with ``hyper`` (any object with ``reward_config()``, ``gamma`` and ``max_moves``,
     such as :class:`raddqn.agent.hyper.Hyper`; None: the defaults, the release's reward,
-    :data:`~raddqn.world.reward.GAMMA` and :data:`~raddqn.world.core.MAX_MOVES`),
-    JSON-serialisable: ``{"case": id, "objective": the fields of :data:`OBJECTIVE_FIELDS`,
-    "dijkstra": dijkstra(...), "optimum": optimum(...)}``; ``node_budget`` and ``time_budget``
-    bound the optimum's search (:func:`optimum`)."""
+    :data:`~raddqn.world.reward.GAMMA` and :data:`~raddqn.world.grid.MAX_MOVES`),
+    JSON-serialisable: ``{"case": id, "objective": the fields of
+    :data:`~raddqn.world.reward.OBJECTIVE_FIELDS`, "dijkstra": dijkstra(...), "optimum":
+    optimum(...)}``; ``node_budget`` and ``time_budget`` bound the optimum's search
+    (:func:`optimum`; their defaults: :mod:`raddqn.world.budgets`)."""
     reward = hyper.reward_config() if hyper is not None else RewardConfig()
     gamma = hyper.gamma if hyper is not None else GAMMA
     max_moves = hyper.max_moves if hyper is not None else MAX_MOVES
@@ -456,9 +447,3 @@ def ground_truth(case: Case, hyper=None, node_budget: int = DEFAULT_NODE_BUDGET,
         "dijkstra": dijkstra(case, reward, gamma, max_moves),
         "optimum": optimum(case, reward, gamma, max_moves, node_budget, time_budget),
     }
-
-
-def objective(reward: RewardConfig, gamma: float, max_moves: int) -> dict:
-    """The fields of :data:`OBJECTIVE_FIELDS` of a reward, discount and move limit: what a
-    ground truth is solved for, and what a run must share with it to be compared."""
-    return dict(zip(OBJECTIVE_FIELDS, (reward.mode, reward.n, gamma, max_moves), strict=True))

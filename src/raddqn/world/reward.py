@@ -32,13 +32,16 @@ from .cases import Case
 from .shielding import transmission_factors
 
 __all__ = ["RewardConfig", "exposure_field", "reward_field", "path_exposure", "path_rewards",
-           "discounted_return", "GAMMA"]
+           "discounted_return", "GAMMA", "MODES", "OBJECTIVE_FIELDS", "objective"]
 
 #: the discount of the return (Table I's discount factor 0.9): the objective the agent
 #: maximises and the one its certified optimum solves (raddqn.world.ground_truth)
 GAMMA = 0.9
 
 MODES = ("release", "paper")
+#: the fields that define the agent's objective (reward, discount, move limit): a ground truth
+#: is comparable with a run only when they agree (raddqn.world.ground_truth records them)
+OBJECTIVE_FIELDS = ("reward_mode", "reward_n", "gamma", "max_moves")
 
 
 @dataclass(frozen=True)
@@ -121,3 +124,9 @@ def discounted_return(rewards, gamma: float = 0.9) -> float:
     for r in reversed(np.asarray(rewards, dtype=np.float64).tolist()):
         total = r + gamma * total
     return total
+
+
+def objective(reward: RewardConfig, gamma: float, max_moves: int) -> dict:
+    """The fields of :data:`OBJECTIVE_FIELDS` of a reward, discount and move limit: what a
+    ground truth is solved for, and what a run must share with it to be compared."""
+    return dict(zip(OBJECTIVE_FIELDS, (reward.mode, reward.n, gamma, max_moves), strict=True))
