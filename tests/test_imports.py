@@ -1,6 +1,13 @@
 """The package's import graph: layers (a module imports only from its own layer and the layers
 below it), no module imports another that imports it back (directly or through others), and no
-module hides an import of the package inside a function."""
+module hides an import of the package inside a function.
+
+The one import of the package by name: :func:`raddqn.cli.main.main` imports the module that
+implements a command (``raddqn.cli.parser.COMMANDS``) when that command runs, so that a
+command loads only what it uses. The graph counts those modules as imports of ``cli.main``, so
+they are held to the layers and the cycles like any other; no other module imports by name.
+Beside the graph: what the commands load (``raddqn --help`` and the floor commands no torch,
+pandas, scipy or matplotlib), checked in the modules' text and by running the commands."""
 
 import ast
 import os
@@ -15,6 +22,10 @@ PKG = Path(__file__).resolve().parents[1] / "src" / "raddqn"
 #: world, the agent, the study, the command line
 LAYERS = ("", "world", "agent", "study", "cli")
 BASE = ("data", "files")  #: the base layer's modules beside the package's __init__
+#: the module that imports the commands' implementations by name, and where they are named
+DISPATCHER, TABLE = "cli.main", "cli.parser"
+#: libraries that take a good part of a second (or more) to import
+HEAVY = ("torch", "pandas", "scipy", "networkx", "matplotlib", "seaborn", "tqdm")
 
 
 def _name(path: Path) -> str:
@@ -64,8 +75,57 @@ def _imports(name: str, path: Path) -> list[tuple[str, bool]]:
     return out
 
 
-def _graph() -> dict[str, set[str]]:
-    return {name: {m for m, _ in _imports(name, p) if m != name} for name, p in MODULES.items()}
+def _commands() -> dict[str, str]:
+    """``COMMANDS`` of cli.parser, read from its text: command path -> "MODULE:FUNCTION"."""
+    tree = ast.parse(MODULES[TABLE].read_text(encoding="utf-8"))
+    (node,) = [n for n in tree.body if isinstance(n, ast.Assign)
+               and any(isinstance(t, ast.Name) and t.id == "COMMANDS" for t in n.targets)]
+    return ast.literal_eval(node.value)
+
+
+def _dispatched() -> set[str]:
+    """The modules the dispatcher imports by name: those of the commands' table."""
+    return {"cli." + v.partition(":")[0] for v in _commands().values()}
+
+
+def _graph(dispatch: bool = True) -> dict[str, set[str]]:
+    """Module -> the package's modules it imports; with ``dispatch``, the dispatcher's imports
+    by name counted as its imports."""
+    g = {name: {m for m, _ in _imports(name, p) if m != name} for name, p in MODULES.items()}
+    if dispatch:
+        g[DISPATCHER] |= _dispatched()
+    return g
+
+
+def _closure(graph: dict[str, set[str]], start: str) -> set[str]:
+    """``start`` and every module it imports, directly or through others."""
+    seen, todo = set(), [start]
+    while todo:
+        n = todo.pop()
+        if n not in seen:
+            seen.add(n)
+            todo += graph.get(n, ())
+    return seen
+
+
+def _top_level_libraries(path: Path) -> set[str]:
+    """The third-party (and standard) libraries a module imports when it is imported: every
+    import outside a function and outside ``if TYPE_CHECKING:``, by its top-level name."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    skip = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef) or (
+                isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)):
+            skip |= {id(n) for n in ast.walk(node) if n is not node or isinstance(node, ast.If)}
+    out = set()
+    for node in ast.walk(tree):
+        if id(node) in skip:
+            continue
+        if isinstance(node, ast.Import):
+            out |= {a.name.split(".")[0] for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.level == 0:
+            out.add((node.module or "").split(".")[0])
+    return out - {"raddqn", "__future__"}
 
 
 def _layer(name: str) -> int:
@@ -147,6 +207,124 @@ def test_no_module_imports_the_package_inside_a_function():
     hidden = [f"{name}: raddqn.{m}" for name, p in MODULES.items() for m, local in
               _imports(name, p) if local]
     assert not hidden, hidden
+
+
+def _imports_by_name(path: Path) -> int:
+    """Calls in ``path`` that import a module by name (``importlib.import_module``,
+    ``__import__``), which the graph would not see."""
+    return sum(isinstance(n, ast.Call) and (
+        isinstance(n.func, ast.Name) and n.func.id in ("import_module", "__import__")
+        or isinstance(n.func, ast.Attribute) and n.func.attr == "import_module")
+        for n in ast.walk(ast.parse(path.read_text(encoding="utf-8"))))
+
+
+def test_only_the_dispatcher_imports_by_name():
+    """An import by name would hide an import from the graph: only cli.main makes one, of the
+    modules of the commands' table (counted in the graph as its imports)."""
+    users = sorted(n for n, p in MODULES.items() if _imports_by_name(p))
+    assert users == [DISPATCHER], users
+    assert _imports_by_name(MODULES[DISPATCHER]) == 1
+
+
+def test_the_commands_table_names_functions_of_the_command_line():
+    table = _commands()
+    assert {"cases", "show", "ground-truth", "train", "check", "bench", "floors list",
+            "scaling figure"} <= set(table)
+    for command, target in table.items():
+        module, _, function = target.partition(":")
+        name = f"cli.{module}"
+        assert name in MODULES, (command, target)
+        tree = ast.parse(MODULES[name].read_text(encoding="utf-8"))
+        assert function in {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}, target
+    assert _dispatched() <= _graph()[DISPATCHER]
+    assert TABLE not in _dispatched() and DISPATCHER not in _dispatched()
+
+
+def test_every_command_of_the_parser_is_in_the_table_and_back():
+    """Each leaf parser names its implementation by a key of COMMANDS (``command_path``), and
+    every key belongs to a leaf."""
+    import argparse
+
+    from raddqn.cli.parser import COMMANDS, build_parser
+
+    def leaves(parser):
+        subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+        if not subs:
+            yield parser
+        for a in subs:
+            for p in a.choices.values():
+                yield from leaves(p)
+
+    paths = [p.get_default("command_path") for p in leaves(build_parser())]
+    assert None not in paths
+    assert sorted(paths) == sorted(COMMANDS)
+
+
+def test_the_parser_loads_no_heavy_library():
+    """raddqn --help (and a bad flag) loads cli.main and what it imports, not the commands'
+    implementations: none of those modules imports torch, pandas, scipy, networkx or
+    matplotlib when it is imported."""
+    parsing = _closure(_graph(dispatch=False), DISPATCHER)
+    assert {"cli.parser", "cli.common", "agent.hyper", "study.defaults", "world.cases"} <= parsing
+    assert not parsing & _dispatched()
+    heavy = {n: sorted(_top_level_libraries(MODULES[n]) & set(HEAVY)) for n in parsing}
+    assert not {n: v for n, v in heavy.items() if v}, heavy
+
+
+def test_the_library_finder_skips_functions_and_type_checking(tmp_path):
+    f = tmp_path / "m.py"
+    f.write_text("import numpy as np\nfrom typing import TYPE_CHECKING\nif TYPE_CHECKING:\n"
+                 "    import torch\nfrom .x import y\n\ndef f():\n    import pandas\n")
+    assert _top_level_libraries(f) == {"numpy", "typing"}
+
+
+def _loaded(*args: str) -> set[str]:
+    """The top-level names of every module ``python -m raddqn.cli ARGS`` imported (Python's
+    -X importtime lists each on stderr), the command having exited with 0."""
+    env = {**os.environ, "PYTHONPATH": str(PKG.parent)}
+    r = subprocess.run([sys.executable, "-X", "importtime", "-m", "raddqn.cli", *args],
+                       capture_output=True, text=True, env=env, cwd=PKG.parents[1])
+    assert r.returncode == 0, r.stderr[-2000:]
+    names = [ln.rpartition("|")[2].strip() for ln in r.stderr.splitlines()
+             if ln.startswith("import time:")]
+    assert "raddqn.cli.parser" in names
+    return {n.split(".")[0] for n in names}
+
+
+def test_raddqn_help_imports_no_torch():
+    loaded = _loaded("--help")
+    assert "numpy" in loaded  # the finder sees the imports: Gymnasium's registration needs it
+    assert not loaded & set(HEAVY), sorted(loaded & set(HEAVY))
+
+
+#: commands that answer at once, and the heavy libraries each may load
+LIGHT_COMMANDS = [
+    (("train", "--help"), ()),
+    (("cases",), ()),
+    (("show", "case1"), ()),
+    (("floors", "list"), ()),
+    (("floors", "split", "paper-10", "test"), ()),
+    (("floors", "show", "paper-10", "0"), ("networkx",)),  # --png's Dijkstra path
+    (("ground-truth", "case1"), ("networkx",)),  # Dijkstra
+    (("fidelity",), ()),
+]
+
+
+@pytest.mark.parametrize("args, allowed", LIGHT_COMMANDS,
+                         ids=[" ".join(a) for a, _ in LIGHT_COMMANDS])
+def test_the_light_commands_load_no_torch_pandas_scipy_or_matplotlib(args, allowed):
+    loaded = _loaded(*args)
+    assert loaded & set(HEAVY) <= set(allowed), sorted(loaded & set(HEAVY))
+
+
+def test_training_loads_no_study_libraries(tmp_path):
+    """raddqn train loads torch and pandas (a run's files), not scipy, networkx or
+    matplotlib."""
+    loaded = _loaded("train", "--case", "case1", "--exploration", "restricted", "--sync",
+                     "vanilla", "--seed", "1", "--episodes", "1", "--quiet", "--step",
+                     "reference", "--out", str(tmp_path / "run"))
+    assert {"torch", "pandas"} <= loaded
+    assert not loaded & {"scipy", "networkx", "matplotlib", "seaborn"}, loaded & set(HEAVY)
 
 
 def test_the_run_files_module_depends_on_the_run_types_only():

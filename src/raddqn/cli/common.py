@@ -2,7 +2,9 @@
 and reading YAML files.
 
 Every bad input ends as a :class:`UsageError` (or :class:`raddqn.world.cases.CaseError`), which
-:func:`raddqn.cli.main` prints as one line on stderr with exit code :data:`EXIT_USAGE`.
+:func:`raddqn.cli.main` prints as one line on stderr with exit code :data:`EXIT_USAGE`. The
+parser (:mod:`raddqn.cli.parser`) is built from this module, so it imports nothing heavy (no
+torch, pandas, scipy, networkx or matplotlib).
 """
 
 from __future__ import annotations
@@ -10,21 +12,19 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import torch
 import yaml
 
-from ..agent.fused import resolve_step
 from ..agent.hyper import STEPS
 from ..world.budgets import DEFAULT_TIME_BUDGET
 from ..world.cases import _one_line, get_case
 from ..world.floors import load_floor
 from ..world.reward import MODES, RewardConfig
 
-__all__ = ["EXIT_USAGE", "print_floor_contents", "SEED_LIMIT", "UsageError", "Parser", "positive_int", "nonnegative_int",
-           "probability",
-           "seed", "seed_problem", "yaml_problem", "read_yaml", "add_cases_flag",
-           "add_reward_flags", "resolve_device", "one_line", "add_step_flag", "checked_step",
-           "add_floor_flag", "case_of", "floor_max_moves"]
+__all__ = ["EXIT_USAGE", "print_floor_contents", "SEED_LIMIT", "UsageError", "Parser",
+           "positive_int", "nonnegative_int", "probability", "seed", "seed_problem",
+           "yaml_problem", "read_yaml", "add_cases_flag", "add_reward_flags", "one_line",
+           "add_step_flag", "add_floor_flag", "add_budget_flags", "budgets", "case_of",
+           "floor_max_moves"]
 
 EXIT_USAGE = 2
 SEED_LIMIT = 2 ** 64  #: seeds are 0 <= seed < 2**64 (what torch.Generator.manual_seed takes)
@@ -183,30 +183,12 @@ def add_reward_flags(p) -> None:
                    help=f"eq. 2's n (default {RewardConfig.n:g})")
 
 
-def resolve_device(name: str) -> str:
-    """``auto`` -> cuda when available, else cpu; ``cuda`` without a device is a UsageError."""
-    if name == "auto":
-        return "cuda" if torch.cuda.is_available() else "cpu"
-    if name == "cuda" and not torch.cuda.is_available():
-        raise UsageError("--device cuda: no CUDA device is available")
-    return name
-
-
 def add_step_flag(p) -> None:
     p.add_argument("--step", choices=STEPS, default="auto",
                    help="training step: fused (compiled on first use with the machine's C++ "
                    "compiler; CPU), reference (plain PyTorch) or auto (default: fused where "
                    "it builds and applies, else reference, saying why in one line). Both "
                    "follow the same rules; their last bits differ (docs/trainer.md)")
-
-
-def checked_step(step: str, hyper, device: str) -> str:
-    """The step that will train (``auto`` resolved); a :class:`UsageError` where ``fused`` was
-    asked for and cannot run."""
-    try:
-        return resolve_step(step, hyper, device)
-    except RuntimeError as e:
-        raise UsageError(f"--step fused: {e}") from None
 
 
 def add_budget_flags(p, node_budget: int) -> None:

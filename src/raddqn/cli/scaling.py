@@ -14,8 +14,6 @@ from pathlib import Path
 import pandas as pd
 
 from ..files import atomic_write
-from ..study.defaults import SCALING_LIMIT_S as LIMIT_S
-from ..study.defaults import SCALING_SIZES as SIZES
 from ..study.figure_data import write_figure_data
 from ..study.scaling import (
     CLAIM,
@@ -24,10 +22,9 @@ from ..study.scaling import (
     measure,
     scaling_figure,
 )
-from ..world.budgets import DEFAULT_TIME_BUDGET
 from .common import UsageError
 
-__all__ = ["add_scaling_command", "read_timings"]
+__all__ = ["cmd_measure", "cmd_figure", "read_timings"]
 
 TIMING_COLUMNS = ("part", "n", "grid_points", "seconds")
 
@@ -76,29 +73,3 @@ def cmd_figure(args) -> int:
     atomic_write(Path(args.out), lambda p: fig.savefig(p, format="png", bbox_inches="tight"))
     _report(t, args.out)
     return 0
-
-
-def add_scaling_command(sub) -> None:
-    """``raddqn scaling {measure, figure}``."""
-    top = sub.add_parser("scaling", help="the ground truth's cost against the floor's size: "
-                         "measure, figure",
-                         description="Time Dijkstra, the tied paths and the certified optimum "
-                         "on open N x N floors (raddqn.study.scaling) and draw the log-log "
-                         "figure with fitted exponents; the paper's claim of exponential cost "
-                         "is judged from it (docs/floors.md#ground-truth-at-any-size).")
-    ssub = top.add_subparsers(dest="scaling_command", metavar="COMMAND", required=True,
-                              parser_class=type(top))
-    p = ssub.add_parser("measure", help="time the parts on open floors and write the timings")
-    p.add_argument("--sizes", type=int, nargs="+", default=list(SIZES), metavar="N",
-                   help=f"the floors' sides (default {' '.join(map(str, SIZES))})")
-    p.add_argument("--limit", type=float, default=LIMIT_S, metavar="S",
-                   help="stop timing a part after a size that took longer (default %(default)s)")
-    p.add_argument("--time-budget", type=float, default=DEFAULT_TIME_BUDGET, metavar="S",
-                   help="the optimum's time budget per floor (default %(default)s; 0: none)")
-    p.add_argument("--out", required=True, metavar="CSV")
-    p.set_defaults(func=cmd_measure)
-    p = ssub.add_parser("figure", help="draw fig_scaling_ground_truth from timings")
-    p.add_argument("--timings", required=True, metavar="CSV")
-    p.add_argument("--out", required=True, metavar="PNG")
-    p.add_argument("--data", metavar="CSV.GZ", default=None, help="its source data")
-    p.set_defaults(func=cmd_figure)

@@ -39,10 +39,11 @@ from ..agent.train import Trainer
 from ..study.defaults import PAPER_CASES
 from ..world.cases import get_case
 from ..world.grid import observation_size
-from .common import UsageError, add_cases_flag, checked_step, positive_int, resolve_device
+from .common import UsageError
 from .env_speed import run_env_bench
+from .train import checked_step, resolve_device
 
-__all__ = ["add_bench_command", "main", "matmul_flops", "peak_gemm_flops"]
+__all__ = ["main", "matmul_flops", "peak_gemm_flops"]
 
 
 def peak_gemm_flops(device: str, n: int = 2048, reps: int = 4, trials: int = 5) -> float:
@@ -104,52 +105,6 @@ def _row(name, specs, h, device, cases_path, peak, step="auto") -> Row:
     ticks = max(r.moves for r in res)
     return Row(name, len(specs), wall, wall / len(specs), moves, moves / wall,
                flops / wall / 1e9, flops / wall / peak, 1e3 * wall / ticks, ticks)
-
-
-def add_bench_command(sub) -> None:
-    """The ``raddqn bench`` subcommand."""
-    p = sub.add_parser("bench", help="training speed benchmark (prints a table)")
-    p.add_argument("--episodes", type=positive_int, default=Hyper.episodes,
-                   help=f"episodes per run (default Table I's {Hyper.episodes})")
-    p.add_argument("--which", nargs="+", choices=("a", "b", "c"), default=["a", "b"],
-                   help=f"a: one run; b: {len(VARIANTS) * len(RELEASE_SEEDS)} runs (6 variants "
-                   f"x 5 seeds); c: {len(PAPER_CASES) * len(VARIANTS) * len(RELEASE_SEEDS)} runs")
-    p.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto")
-    p.add_argument("--threads", type=positive_int, default=None,
-                   help="torch threads (default: all cores)")
-    p.add_argument("--jobs", type=positive_int, default=1, metavar="N",
-                   help="(c) only: train its groups (cases with 2 and with 3 sources) in N "
-                   "processes at once (default 1: one after another)")
-    p.add_argument("--step", choices=("auto", "fused", "reference"), default="auto",
-                   help="training step (default auto: fused where it builds)")
-    p.add_argument("--compare", action="store_true",
-                   help="train each benchmark with the reference and the fused step "
-                   "alternately and print both rates and their ratio")
-    p.add_argument("--repeat", type=positive_int, default=1, metavar="N",
-                   help="--compare: N alternating pairs (reference, fused) per benchmark")
-    p.add_argument("--profile", action="store_true",
-                   help="print where the time of each step goes (a and b only)")
-    p.add_argument("--case", default="release")
-    add_cases_flag(p)
-    e = p.add_argument_group(
-        "environment speed (--env)",
-        "instead of training: steps/s of SyncVectorEnv over RadGrid-v0 and of the native "
-        "vector environment side by side, with and without the noise (raddqn.cli.env_speed)")
-    e.add_argument("--env", action="store_true",
-                   help="measure the environments instead of the training")
-    e.add_argument("--env-sizes", type=positive_int, nargs="+", default=[1, 64, 1024, 4096],
-                   metavar="B", help="sub-environments (default 1 64 1024 4096)")
-    e.add_argument("--env-sync-max", type=positive_int, default=1024, metavar="B",
-                   help="SyncVectorEnv only up to B sub-environments (default 1024)")
-    e.add_argument("--env-seconds", type=float, default=1.0,
-                   help="least time a row is measured (default 1 s)")
-    e.add_argument("--env-family", default=None, metavar="NAME",
-                   help="a family's floors (each sub-environment its own) instead of "
-                   "--env-case")
-    e.add_argument("--env-split", choices=("train", "test"), default=None,
-                   help="--env-family's split (default train)")
-    e.add_argument("--env-case", default="case1", help="the case stepped (default case1)")
-    p.set_defaults(func=main)
 
 
 def main(args) -> int:
