@@ -15,6 +15,8 @@ from .. import __version__
 from ..agent.hyper import CHECKPOINT_EVERY, EXPLORATIONS, RELEASE_SEEDS, SYNCS, VARIANTS, Hyper
 from ..data import data_file
 from ..study.defaults import (
+    BENCH_SIZE_EPISODES,
+    BENCH_SIZE_FAMILIES,
     BOOTSTRAP_RESAMPLES,
     BOOTSTRAP_SEED,
     CONFIDENCE,
@@ -521,7 +523,8 @@ def add_bench_command(sub) -> None:
     p.add_argument("--repeat", type=positive_int, default=1, metavar="N",
                    help="--compare: N alternating pairs (reference, fused) per benchmark")
     p.add_argument("--profile", action="store_true",
-                   help="print where the time of each step goes (a and b only)")
+                   help="print where the time of each step goes (a and b only; with --sizes, "
+                   "the fused step's on each size's 30 runs)")
     p.add_argument("--case", default="release")
     add_cases_flag(p)
     e = p.add_argument_group(
@@ -542,6 +545,22 @@ def add_bench_command(sub) -> None:
     e.add_argument("--env-split", choices=("train", "test"), default=None,
                    help="--env-family's split (default train)")
     e.add_argument("--env-case", default="case1", help="the case stepped (default case1)")
+    z = p.add_argument_group(
+        "floor sizes (--sizes)",
+        "instead of (a)-(c): a lone run (1 thread) and 30 runs (every thread) on one floor of "
+        "each side N, the reference and the fused step alternately, with the share of the "
+        "fp32 GEMM peak and the targets judged (raddqn.cli.trainer_sizes)")
+    z.add_argument("--sizes", type=positive_int, nargs="+", default=None, metavar="N",
+                   help="floor sides, each the first test floor of a family ("
+                   + ", ".join(f"{n}: {f}" for n, f in BENCH_SIZE_FAMILIES.items()) + ")")
+    z.add_argument("--size-episodes", type=positive_int, nargs="+", default=None, metavar="E",
+                   help="episodes per run at each of --sizes (default "
+                   + ", ".join(f"{n}: {e}" for n, e in BENCH_SIZE_EPISODES.items()) + ")")
+    z.add_argument("--csv", default=None, metavar="CSV", help="write the table here")
+    z.add_argument("--figure", default=None, metavar="PNG",
+                   help="draw the table (run-moves/s and the share of the peak against N)")
+    z.add_argument("--from", dest="from_csv", default=None, metavar="CSV",
+                   help="with --figure: redraw a table written by --csv, measuring nothing")
     p.set_defaults(command_path="bench")
 
 

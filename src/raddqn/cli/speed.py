@@ -9,7 +9,8 @@ fresh batch ticks as often as its longest run moves), and the matrix-multiply wo
 (counted from the network shapes and the moves made) as a fraction of a peak fp32 GEMM rate
 measured in the same process.
 
-``--env`` measures the environments instead (:mod:`raddqn.cli.env_speed`): steps per second of
+``--sizes`` measures the trainer on floors of several sizes instead
+(:mod:`raddqn.cli.trainer_sizes`). ``--env`` measures the environments instead (:mod:`raddqn.cli.env_speed`): steps per second of
 ``SyncVectorEnv`` over ``RadGrid-v0`` and of the native vector environment, side by side.
 
 ``--step`` picks the training step (:mod:`raddqn.agent.fused`); ``--compare`` trains each benchmark
@@ -28,86 +29,24 @@ import multiprocessing
 import platform
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from typing import NamedTuple
 
 import torch
 
-from ..agent.fused import FusedTrainer, resolve_step
 from ..agent.hyper import RELEASE_SEEDS, VARIANTS, Hyper, RunSpec
-from ..agent.runner import train_runs
-from ..agent.train import Trainer
 from ..study.defaults import PAPER_CASES
 from ..world.cases import get_case
-from ..world.grid import observation_size
+from .bench_rows import Row, _print, _row, peak_gemm_flops, print_profile
 from .common import UsageError
 from .env_speed import run_env_bench
 from .train import checked_step, resolve_device
+from .trainer_sizes import run_sizes
 
-__all__ = ["main", "matmul_flops", "peak_gemm_flops"]
-
-
-def peak_gemm_flops(device: str, n: int = 2048, reps: int = 4, trials: int = 5) -> float:
-    """The fastest of ``trials`` timings of ``reps`` n x n fp32 products (a peak: on a shared
-    machine one timing can be far below it)."""
-    a = torch.randn(n, n, device=device)
-    b = torch.randn(n, n, device=device)
-    for _ in range(2):
-        a @ b
-    best = 0.0
-    for _ in range(trials):
-        _sync(device)
-        t = time.perf_counter()
-        for _ in range(reps):
-            a @ b
-        _sync(device)
-        best = max(best, 2 * n ** 3 * reps / (time.perf_counter() - t))
-    return best
-
-
-def _sync(device):
-    if str(device).startswith("cuda"):
-        torch.cuda.synchronize()
-
-
-def matmul_flops(moves: int, obs_dim: int, h: Hyper) -> float:
-    """Multiply-add work of ``moves`` moves: acting forward on 1 input every move; once
-    learning has started, target forward, online forward and backward on a minibatch."""
-    h1, h2 = h.hidden
-    layer = [obs_dim * h1, h1 * h2, h2 * 8]
-    fwd = 2 * sum(layer)
-    bwd = 2 * (layer[0] + 2 * layer[1] + 2 * layer[2])  # no input gradient for layer 1
-    learning = max(moves - h.batch_size, 0)
-    return moves * fwd + learning * h.batch_size * (2 * fwd + bwd)
-
-
-class Row(NamedTuple):
-    name: str
-    runs: int
-    wall: float  #: s
-    per_run: float  #: s
-    moves: int
-    moves_s: float
-    gflop_s: float
-    of_peak: float
-    ms_tick: float
-    ticks: int  #: on the critical path
-
-
-def _row(name, specs, h, device, cases_path, peak, step="auto") -> Row:
-    _sync(device)
-    t = time.perf_counter()
-    res = train_runs(specs, h, cases_path, device, step=step)
-    _sync(device)
-    wall = time.perf_counter() - t
-    moves = sum(r.moves for r in res)
-    d_in = observation_size(res[0].case, h.observation)
-    flops = sum(matmul_flops(r.moves, d_in, h) for r in res)
-    ticks = max(r.moves for r in res)
-    return Row(name, len(specs), wall, wall / len(specs), moves, moves / wall,
-               flops / wall / 1e9, flops / wall / peak, 1e3 * wall / ticks, ticks)
+__all__ = ["main"]
 
 
 def main(args) -> int:
+    if args.sizes or args.from_csv:
+        return run_sizes(args)
     if getattr(args, "env", False):
         kw = {"family": args.env_family} if args.env_family else {"case": args.env_case}
         if args.env_split:
@@ -180,44 +119,6 @@ def main(args) -> int:
     return 0
 
 
-def print_profile(name, specs, h, device, cases_path, step) -> None:
-    """Where one step's time goes on this benchmark (a second, profiled training)."""
-    step = resolve_step(step, h, device)
-    if step == "fused":
-        tr = FusedTrainer(specs, h, cases_path, device, profile=True)
-    else:
-        tr = Trainer(specs, h, cases_path, device)
-    t = time.perf_counter()
-    prof = None
-    if step == "reference":
-        prof = torch.profiler.profile(activities=[torch.profiler.ProfilerActivity.CPU])
-        prof.__enter__()
-    while not tr.finished:
-        tr.tick()
-    wall = time.perf_counter() - t
-    moves = sum(r.moves for r in tr.results.values())
-    print(f"profile of {name}, {step} step: {wall:.1f} s wall, {moves} run-moves, "
-          f"{torch.get_num_threads()} threads", flush=True)
-    if step == "fused":
-        parts = tr.phase_seconds()
-        threads = min(torch.get_num_threads(), len(specs))
-        compiled = sum(parts.values()) / threads
-        for k, v in parts.items():
-            print(f"  {k:<40}{v / moves * 1e6:>9.1f} us per run-move "
-                  f"{v / threads / wall:>7.1%} of wall")
-        print(f"  {'Python (random streams, the rest)':<40}{'':>9} {'':<12}"
-              f"{max(wall - compiled, 0) / wall:>7.1%} of wall", flush=True)
-        return
-    prof.__exit__(None, None, None)
-    ops = sorted(prof.key_averages(), key=lambda e: -e.self_cpu_time_total)
-    total = sum(e.self_cpu_time_total for e in ops) / 1e6
-    for e in ops[:10]:
-        print(f"  {e.key:<40}{e.self_cpu_time_total / moves:>9.1f} us per run-move "
-              f"{e.count / tr.tick_no:>6.1f} calls/tick", flush=True)
-    print(f"  {'(all operations, profiled)':<40}{total / moves * 1e6:>9.1f} us per run-move "
-          f"{total / wall:>7.1%} of wall", flush=True)
-
-
 def _group_row(name, specs, h, device, cases_path, peak, threads, step):
     """One group's row, in a worker process of ``--jobs``."""
     torch.set_num_threads(threads)
@@ -251,13 +152,3 @@ def _grouped_row(name, specs, h, device, cases_path, peak, jobs=1, step="auto"):
     ticks = sum(p.ticks for p in parts) if jobs == 1 else max(p.ticks for p in parts)
     return Row(name, len(specs), wall, wall / len(specs), moves, moves / wall, gflop / wall,
                gflop * 1e9 / wall / peak, 1e3 * wall / ticks, ticks)
-
-
-def _print(rows, header=True):
-    if header:
-        print(f"{'benchmark':<17}{'runs':>6}{'wall s':>10}{'s/run':>9}{'moves':>11}"
-              f"{'moves/s':>10}{'ms/tick':>9}{'GFLOP/s':>9}{'of peak':>9}", flush=True)
-    for r in rows:
-        print(f"{r.name:<17}{r.runs:>6}{r.wall:>10.1f}{r.per_run:>9.1f}{r.moves:>11}"
-              f"{r.moves_s:>10.0f}{r.ms_tick:>9.3f}{r.gflop_s:>9.1f}{r.of_peak:>9.1%}",
-              flush=True)

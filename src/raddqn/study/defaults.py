@@ -19,7 +19,8 @@ __all__ = ["PAPER_CASES", "TABLE2_CASES", "WINDOW", "DNC_LAST_EPISODES", "DNC_MI
            "EXTRA_RUNS_BUDGET", "PAPER_TOLERANCE",
            "FIGURE_VARIANT", "CHECKPOINT_EVERY", "EXTRA_SEED_START", "EXTRA_SEEDS", "extra_seeds",
            "EARLY_FRACTION", "NEAR", "INTERVAL_METHODS", "COVERAGE_POPULATION", "SCALING_SIZES",
-           "SCALING_LIMIT_S", "workflow_defaults"]
+           "SCALING_LIMIT_S", "BENCH_SIZE_FAMILIES", "BENCH_SIZE_EPISODES",
+           "workflow_defaults"]
 
 #: the paper's eight scenarios: Cases I-V (Table II's rows) and the strength variations V1-V3
 PAPER_CASES = ("case1", "case2", "case3", "case4", "case5", "v1", "v2", "v3")
@@ -91,6 +92,12 @@ EXTRA_SEEDS = {"cases": [], "count": 0}
 #: and the time after which a part is timed on no larger size (seconds)
 SCALING_SIZES = (10, 16, 24, 32, 48, 64, 128, 256)
 SCALING_LIMIT_S = 60.0
+#: ``raddqn bench --sizes`` (raddqn.study.trainer_speed): the floor benched at each side N, the
+#: first test floor of this family (config/floors.yaml)
+BENCH_SIZE_FAMILIES = {10: "paper-10", 16: "rooms-16", 24: "maze-24", 40: "hall-40"}
+#: and the episodes per run at each side: a few hundred moves per run past the minibatch's
+#: warm-up, each row well under two minutes on a 2-core CPU
+BENCH_SIZE_EPISODES = {10: 100, 16: 40, 24: 12, 40: 3}
 
 
 def extra_seeds(count: int, seeds=RELEASE_SEEDS) -> list[int]:
