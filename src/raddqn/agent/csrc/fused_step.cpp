@@ -64,6 +64,11 @@ constexpr int MR = RADDQN_MR;  // rows per tile
 #define RADDQN_KC 128
 #endif
 constexpr int KC = RADDQN_KC;  // depth per pass (a B panel of KC x NB stays in L1)
+#ifndef RADDQN_MB
+#define RADDQN_MB 10
+#endif
+constexpr int MB = RADDQN_MB * MR;  // rows of C per block (gemm's loops)
+constexpr int GB = MB;  // rows of W1's gradient per block of the backward pass and its update
 constexpr int NA = 8;         // actions (raddqn.world.core.ACTIONS)
 constexpr int ROWS = 64;      // rows per block of a whole-memory target pass
 
@@ -163,26 +168,44 @@ constexpr auto tile_table(std::integer_sequence<int, W...>) {
 constexpr auto TILES = tile_table(std::make_integer_sequence<int, NV>{});
 
 // C (m x n, ldc) = A (m x k, strides ars, acs) B (k x n, ldb). Each C element sums its k terms
-// in order p = 0, 1, ..., whatever m and the tiling. `pack` holds k x NB floats.
+// in order p = 0, 1, ..., whatever m and the tiling. `pack` holds KC x NB floats.
+//
+// The loops: depth slabs of KC rows of B outermost, then blocks of MB rows of C, then column
+// blocks, then row tiles. B is read slab by slab in address order (a slab, KC contiguous rows,
+// stays in L2 while every column block reads its part), and a block's rows of C are written
+// while in cache: on a big floor the first layer's weights (D x H1) and their gradient (the
+// same shape) are far larger than L2, and a column block at a time read or wrote them a strip
+// of NB floats out of each row of H1. The order changes no bit: every element's terms still go in
+// order p, one fused multiply-add each, and a partial sum leaves its register only as a float.
 void gemm(int m, int n, int k, const float* A, long ars, long acs, const float* B, long ldb,
           float* C, long ldc, float* pack) {
-  for (int j0 = 0; j0 < n; j0 += NB) {
-    const int cols = std::min(NB, n - j0);
-    const float* Bj = B + j0;
-    long ldbj = ldb;
-    if (cols < NB) {  // the last, narrow column block: a zero-padded copy of its columns
-      for (int p = 0; p < k; p++)
-        for (int q = 0; q < NB; q++) pack[p * NB + q] = q < cols ? B[p * ldb + j0 + q] : 0.f;
-      Bj = pack;
-      ldbj = NB;
+  for (int p0 = 0; p0 < k; p0 += KC) {
+    const int kc = std::min(KC, k - p0);
+    const int narrow = n % NB;  // the last column block's width when it is narrow, else 0
+    if (narrow) {  // a zero-padded copy of this slab of its columns
+      const int j0 = n - narrow;
+      for (int p = 0; p < kc; p++)
+        for (int q = 0; q < NB; q++)
+          pack[p * NB + q] = q < narrow ? B[(p0 + p) * ldb + j0 + q] : 0.f;
     }
-    const int w = (cols + VW - 1) / VW;  // vectors this column block needs
-    for (int p0 = 0; p0 < k; p0 += KC) {
-      const int kc = std::min(KC, k - p0);
-      for (int i0 = 0, r; i0 < m; i0 += r) {
-        r = m - i0 == MR + 1 ? MR + 1 : std::min(MR, m - i0);
-        TILES[w - 1][r - 1](kc, A + i0 * ars + p0 * acs, ars, acs, Bj + p0 * ldbj, ldbj,
-                     C + i0 * ldc + j0, ldc, p0 > 0, cols);
+    for (int b0 = 0; b0 < m; b0 += MB) {
+      const int b1 = std::min(m, b0 + MB);
+      for (int j0 = 0; j0 < n; j0 += NB) {
+        const int cols = std::min(NB, n - j0);
+        const float* Bp = cols < NB ? pack : B + p0 * ldb + j0;
+        const long ldbj = cols < NB ? NB : ldb;
+        const int w = (cols + VW - 1) / VW;  // vectors this column block needs
+        // ask for what the next slab's first block and the next block read or write here
+        // while this one computes (on a big floor both come from memory; no bit changes)
+        if (b0 == 0)
+          for (int p = p0 + KC; p < std::min(k, p0 + 2 * KC); p++)
+            __builtin_prefetch(B + p * ldb + j0);
+        for (int i = b1; i < std::min(m, b1 + MB); i++) __builtin_prefetch(C + i * ldc + j0, 1);
+        for (int i0 = b0, r; i0 < b1; i0 += r) {
+          r = b1 - i0 == MR + 1 ? MR + 1 : std::min(MR, b1 - i0);
+          TILES[w - 1][r - 1](kc, A + i0 * ars + p0 * acs, ars, acs, Bp, ldbj,
+                              C + i0 * ldc + j0, ldc, p0 > 0, cols);
+        }
       }
     }
   }
@@ -652,11 +675,22 @@ bool run_move(const Batch& b, const Tick& tk, int64_t lane, Scratch& s, Clock& c
         const float d = s.dz1t[j * B + i];
         s.dz1[i * H1 + j] = z1[i * H1 + j] > 0.f ? d : d * slope;
       }
-    gemm(D, H1, B, x, 1, D, s.dz1.data(), H1, s.g[0].data(), H1, pack);
     col_sum(s.dz1.data(), B, H1, s.g[1].data());
     clock.lap(T_BACKWARD);
-    for (int t = 0; t < 6; t++) update(t);  // every parameter, once every use is done
+    for (int t = 1; t < 6; t++) update(t);  // every parameter, once every use is done
     clock.lap(T_ADAM);
+    // W1's gradient (D x H1, the big one on a big floor) a block of GB rows at a time, each
+    // block's Adam update while the block is in cache: the gradient is never written out
+    // whole. Every element gets the same operations as a whole-matrix product and update
+    // would give it (no use of W1 is left in this move: the acting row was computed above).
+    for (int r0 = 0; r0 < D; r0 += GB) {
+      const int rows = std::min<int>(GB, D - r0);
+      gemm(rows, H1, B, x + r0, 1, D, s.dz1.data(), H1, s.g[0].data(), H1, pack);
+      clock.lap(T_BACKWARD);
+      adam(P[0] + (long)r0 * H1, s.g[0].data(), m1[0] + (long)r0 * H1, m2[0] + (long)r0 * H1,
+           (long)rows * H1);
+      clock.lap(T_ADAM);
+    }
 
     // 4. sync (Algorithm 2's per-move half, raddqn.agent.sync.sync_now), after every learning step
     const int64_t un = b.unsynced[lane];
