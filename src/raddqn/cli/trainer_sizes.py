@@ -22,8 +22,8 @@ from ..agent.hyper import RELEASE_SEEDS, VARIANTS, Hyper, RunSpec
 from ..files import atomic_write
 from ..study.bundle import machine_name
 from ..study.trainer_speed import COLUMNS, SIZE_EPISODES, SIZE_FAMILIES, speed_figure, verdicts
-from ..world.grid import observation_size
 from ..world.families import draw_floor, family_of, split_seeds
+from ..world.grid import observation_size
 from .bench_rows import _print, _row, peak_gemm_flops, print_profile
 from .common import UsageError
 from .train import checked_step
