@@ -12,6 +12,8 @@
 # Stages, one file each under rules/: ground_truth, train, aggregate, tables, figures, check,
 # floors (the generated families' test floors and their ground truths: floors_ground_truth).
 # Every option lives in config/config.yaml, validated by config/schema.yaml before any job.
+# Every rule writes a log under ROOT/logs/ and its job's times (Snakemake's benchmark file)
+# under ROOT/benchmarks/, the same path: `raddqn study-times` reads how the wall time split.
 
 from snakemake.utils import min_version
 

@@ -40,9 +40,10 @@ case_hyper: {case5: {slowness: 1.0}}
 # Training jobs: how runs are grouped into one batched process. Grouping changes no run's
 # numbers (the trainer guarantees it), only how the work is scheduled.
 #   case     one job per case (30 runs with the default grid)
-#   variant  one job per case x exploration x sync (the seeds)
+#   variant  one job per case x exploration x sync (the seeds): 48 jobs of 5 runs, small
+#            enough that no core idles long at the end (docs/workflow.md#the-job-layout)
 #   run      one job per run
-grouping: case
+grouping: variant
 device: auto          # auto (CUDA when present), cpu or cuda
 step: auto            # training step: auto (fused where it builds, on a CPU), fused or reference
 threads: 1            # torch threads per training job; --cores 2 then runs two jobs at once

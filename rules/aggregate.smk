@@ -10,6 +10,8 @@ rule summarize_case:
         episodes=f"{ROOT}/summary/{{case}}/episodes.csv.gz",
     log:
         f"{ROOT}/logs/summary/{{case}}.log",
+    benchmark:
+        f"{ROOT}/benchmarks/summary/{{case}}.tsv"
     wildcard_constraints:
         case="|".join(CASES),
     threads: 1
@@ -44,6 +46,8 @@ rule summarize:
         episodes=f"{ROOT}/summary/episodes.csv.gz",
     log:
         f"{ROOT}/logs/summary/all.log",
+    benchmark:
+        f"{ROOT}/benchmarks/summary/all.tsv"
     threads: 1
     resources:
         cpus=1,

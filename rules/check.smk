@@ -13,6 +13,8 @@ rule check:
         paired=config["reference_paired"],
     log:
         f"{ROOT}/logs/check/check.log",
+    benchmark:
+        f"{ROOT}/benchmarks/check/check.tsv"
     threads: 1
     resources:
         cpus=1,
@@ -34,6 +36,8 @@ rule paper_check:
         paper="config/paper/table2.csv",
     log:
         f"{ROOT}/logs/check/paper_check.log",
+    benchmark:
+        f"{ROOT}/benchmarks/check/paper_check.tsv"
     threads: 1
     resources:
         cpus=1,

@@ -12,6 +12,8 @@ rule figure:
         data=f"{FIGURES_DIR}/source_data/{{name}}.csv.gz",
     log:
         f"{ROOT}/logs/figures/{{name}}.log",
+    benchmark:
+        f"{ROOT}/benchmarks/figures/{{name}}.tsv"
     wildcard_constraints:
         name="|".join(FIGURES),
     threads: 1
@@ -45,6 +47,8 @@ rule scaling_figure:
         data=f"{FIGURES_DIR}/source_data/{SCALING_FIGURE}.csv.gz",
     log:
         f"{ROOT}/logs/figures/{SCALING_FIGURE}.log",
+    benchmark:
+        f"{ROOT}/benchmarks/figures/{SCALING_FIGURE}.tsv"
     threads: 1
     resources:
         cpus=1,

@@ -14,6 +14,8 @@ for _family in FAMILIES:
             [f"{ROOT}/floors/{_family}/ground_truth/{s}.json" for s in TEST_FLOORS[_family]],
         log:
             f"{ROOT}/logs/floors/{_family}.log",
+        benchmark:
+            f"{ROOT}/benchmarks/floors/{_family}.tsv"
         threads: 1
         resources:
             cpus=1,
@@ -37,6 +39,8 @@ rule floors_ground_truth:
         f"{ROOT}/floors/ground_truth.csv",
     log:
         f"{ROOT}/logs/floors/ground_truth.log",
+    benchmark:
+        f"{ROOT}/benchmarks/floors/ground_truth.tsv"
     params:
         root=f"{ROOT}/floors",
     threads: 1

@@ -7,6 +7,8 @@ rule ground_truth:
         f"{ROOT}/ground_truth/{{case}}.json",
     log:
         f"{ROOT}/logs/ground_truth/{{case}}.log",
+    benchmark:
+        f"{ROOT}/benchmarks/ground_truth/{{case}}.tsv"
     threads: 1
     resources:
         cpus=1,

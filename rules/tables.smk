@@ -16,6 +16,8 @@ rule table2:
         greedy_tex=f"{TABLES}/table2_greedy.tex",
     log:
         f"{ROOT}/logs/tables/table2.log",
+    benchmark:
+        f"{ROOT}/benchmarks/tables/table2.tsv"
     threads: 1
     resources:
         cpus=1,
@@ -49,6 +51,8 @@ rule paper_comparison:
                category="Paper comparison"),
     log:
         f"{ROOT}/logs/tables/paper_comparison.log",
+    benchmark:
+        f"{ROOT}/benchmarks/tables/paper_comparison.tsv"
     threads: 1
     resources:
         cpus=1,
@@ -80,6 +84,8 @@ rule fidelity_table:
                category="Configuration"),
     log:
         f"{ROOT}/logs/tables/fidelity.log",
+    benchmark:
+        f"{ROOT}/benchmarks/tables/fidelity.tsv"
     threads: 1
     resources:
         cpus=1,
@@ -97,6 +103,8 @@ rule effective_config:
                category="Configuration"),
     log:
         f"{ROOT}/logs/tables/config.log",
+    benchmark:
+        f"{ROOT}/benchmarks/tables/config.tsv"
     threads: 1
     resources:
         cpus=1,

@@ -1,6 +1,6 @@
 # Training (paper Algorithms 1 and 2): each job trains a group of runs as one batch.
 #
-# config `grouping` picks the jobs: one per case (default), per case x variant, or per run.
+# config `grouping` picks the jobs: one per case, per case x variant (default), or per run.
 # Grouping changes no run's numbers; a killed job resumes its runs from their checkpoints.
 # The extra seeds of config `extra_seeds` (not in the default study) train as one job per case.
 
@@ -9,6 +9,8 @@ rule train:
         _OUT[GROUPING],
     log:
         f"{ROOT}/logs/train/{_W[GROUPING]}.log",
+    benchmark:
+        f"{ROOT}/benchmarks/train/{_W[GROUPING]}.tsv"
     wildcard_constraints:
         case="|".join(CASES),
         variant="|".join(VARIANTS),
@@ -47,6 +49,8 @@ if EXTRA_CASES:
              for f in RUN_FILES],
         log:
             f"{ROOT}/logs/train/{{case}}-extra.log",
+        benchmark:
+            f"{ROOT}/benchmarks/train/{{case}}-extra.tsv"
         wildcard_constraints:
             case="|".join(EXTRA_CASES),
         threads: config["threads"]

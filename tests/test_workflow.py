@@ -44,16 +44,19 @@ def test_one_target_needs_only_its_case(wf):
     p = smk(wf, "-n", "results/summary/case3/runs.csv", check=True)
     assert _cases_in_dag(p.stdout) == {"case3"}
     jobs = re.findall(r"^rule (\w+):", p.stdout, flags=re.M)
-    assert sorted(jobs) == ["ground_truth", "summarize_case", "train"]
-    # the full study: every case, 8 training jobs of 30 runs with the default grouping
-    p = smk(wf, "-n", "all", check=True)
+    assert sorted(set(jobs)) == ["ground_truth", "summarize_case", "train"]
+    assert jobs.count("train") == 6  # one per variant, the default grouping
+    # the full study: every case, 48 training jobs of 5 runs with the default grouping (by
+    # variant), each timed by a benchmark file
+    p = smk(wf, "-n", "-p", "all", check=True)
     assert _cases_in_dag(p.stdout) == {"case1", "case2", "case3", "case4", "case5", "v1",
                                         "v2", "v3"}
-    assert re.search(r"^train\s+8$", p.stdout, flags=re.M)
-    # grouping by variant: 6 jobs per case, same run directories
-    p = smk(wf, "-n", "results/summary/case3/runs.csv", "--config", "grouping=variant",
+    assert re.search(r"^train\s+48$", p.stdout, flags=re.M)
+    assert "results/benchmarks/train/case3/restricted-improvised.tsv" in p.stdout
+    # grouping by case: one job of 30 runs, the same run directories
+    p = smk(wf, "-n", "results/summary/case3/runs.csv", "--config", "grouping=case",
             check=True)
-    assert re.search(r"^train\s+6$", p.stdout, flags=re.M)
+    assert re.search(r"^train\s+1$", p.stdout, flags=re.M)
 
 
 def test_extra_seeds_train_as_one_more_job_per_case_and_only_when_asked(wf):
@@ -64,7 +67,7 @@ def test_extra_seeds_train_as_one_more_job_per_case_and_only_when_asked(wf):
     p = smk(wf, "-n", "-p", "results/summary/case2/runs.csv", "--profile", "profiles/decide",
             check=True)
     jobs = sorted(re.findall(r"^rule (\w+):", p.stdout, flags=re.M))
-    assert jobs == ["ground_truth", "summarize_case", "train", "train_extra"], jobs
+    assert jobs == ["ground_truth", "summarize_case", *["train"] * 6, "train_extra"], jobs
     extra = next(ln for ln in p.stdout.splitlines() if "train-batch" in ln and "seed10001" in ln)
     assert extra.count("seed1000") == 30 and "seed3007" not in extra  # 6 variants x 5 seeds
     summ = next(ln for ln in p.stdout.splitlines() if "raddqn summarize" in ln)
