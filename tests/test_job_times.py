@@ -61,3 +61,19 @@ def test_unreadable_folders_and_files_are_one_line(tmp_path):
     (tmp_path / "x.tsv").write_text("not\ta benchmark\n")
     with pytest.raises(JobTimesError, match=r"x.tsv: not a Snakemake benchmark file"):
         job_times(tmp_path)
+
+
+def test_the_command_prints_the_split_and_the_verdict(tmp_path, capsys):
+    from raddqn.cli import main
+
+    _two_cores(tmp_path, 30)
+    assert main(["study-times", "--benchmarks", str(tmp_path), "--cores", "2",
+                 "--wall", "140"]) == 0
+    out = capsys.readouterr().out
+    assert "4 jobs: 230 s of jobs' own wall time, over 2 cores 115 s" in out
+    assert "span, the first job's start to the last one's end: 130 s" in out
+    assert "the whole workflow (--wall): 140 s, 1.217 x" in out
+    assert out.rstrip().endswith("does not hold")  # 130 / 115 = 1.13
+    assert main(["study-times", "--benchmarks", str(tmp_path / "none")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "no such folder" in err and len(err.splitlines()) == 1

@@ -85,6 +85,7 @@ COMMANDS = {
     "bundle": "study:cmd_bundle",
     "fidelity": "fidelity:cmd_fidelity",
     "progress": "runs:cmd_progress",
+    "study-times": "study_times:cmd_study_times",
     "regreedy": "runs:cmd_regreedy",
     "paper-check": "study:cmd_paper_check",
     "bench": "speed:main",
@@ -214,6 +215,7 @@ def add_study_commands(sub) -> None:
     _add_bundle(sub)
     _add_fidelity(sub)
     _add_progress(sub)
+    _add_study_times(sub)
     _add_regreedy(sub)
     _add_paper_check(sub)
 
@@ -477,6 +479,27 @@ def _add_progress(sub) -> None:
     p.add_argument("--runs", default="results/runs", metavar="DIR",
                    help="the run directories' root (default results/runs)")
     p.set_defaults(command_path="progress")
+
+
+def _add_study_times(sub) -> None:
+    """``raddqn study-times``: how a study's wall time split over its jobs."""
+    p = sub.add_parser(
+        "study-times", help="how a study's wall time split over its jobs (the workflow's "
+        "benchmark files): each stage, the jobs' sum against the span, idle core time",
+        description="Read the Snakemake benchmark file every job of the workflow writes "
+        "(ROOT/benchmarks/STAGE/JOB.tsv) and print each stage's jobs and seconds, the jobs' "
+        "own times summed and divided by the cores, the span from the first job's start to "
+        "the last one's end (a file's modification time is its job's end) and the core time "
+        "no job used, with the verdict of the rule: the span within 10 %% of the jobs' sum "
+        "over the cores (raddqn.study.job_times; docs/workflow.md#the-job-layout).")
+    p.add_argument("--benchmarks", default="results/benchmarks", metavar="DIR",
+                   help="the benchmark files' root (default results/benchmarks)")
+    p.add_argument("--cores", type=positive_int, default=2,
+                   help="the cores the workflow ran on (snakemake --cores; default 2)")
+    p.add_argument("--wall", type=float, default=None, metavar="S",
+                   help="the whole workflow's wall seconds, measured outside (e.g. by time), "
+                   "to set beside the span")
+    p.set_defaults(command_path="study-times")
 
 
 def _add_regreedy(sub) -> None:

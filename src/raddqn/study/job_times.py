@@ -39,7 +39,7 @@ def job_times(folder) -> pd.DataFrame:
     since the epoch), sorted by start."""
     folder = Path(folder)
     if not folder.is_dir():
-        raise JobTimesError(f"{folder}: no such folder (the workflow's training jobs write "
+        raise JobTimesError(f"{folder}: no such folder (the workflow's jobs write "
                             f"their benchmark files there)")
     rows = []
     for path in sorted(folder.rglob("*.tsv")):
