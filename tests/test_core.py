@@ -1,11 +1,14 @@
-"""The batched grid core: runs are independent, and the Gymnasium env is the core with R = 1."""
+"""The batched grid core: runs are independent; its one-lane stepper (GridLane) and the Gymnasium
+env, which steps it, give what the core gives with R = 1, bit for bit."""
 
 from __future__ import annotations
 
+import gymnasium as gym
 import numpy as np
 import pytest
 import torch
 
+import raddqn  # noqa: F401  (registers RadGrid-v0)
 from raddqn.world.cases import case_from_dict, get_case
 from raddqn.world.core import (
     ACTIONS,
@@ -13,10 +16,14 @@ from raddqn.world.core import (
     FAIL_MOVE_LIMIT,
     FAIL_NONE,
     GridBatch,
+    GridLane,
     neighbour_table,
     observation_size,
+    render_ascii,
 )
 from raddqn.world.env import RadGridEnv
+from raddqn.world.families import draw_floor, family_of
+from raddqn.world.floors import load_floor
 from raddqn.world.reward import RewardConfig, exposure_field
 
 THREE = ("v1", "v2", "v3")
@@ -184,14 +191,134 @@ def test_env_and_core_give_identical_trajectories(cases, reward):
             if done[i]:
                 ends.add("won" if term else info["failure"])
                 episodes[i] += 1
-                o, info = e.reset()
+                obs[i], info = e.reset()
+                np.testing.assert_array_equal(info["action_mask"], e.action_masks())
         core.reset(done)
-        for i, e in enumerate(envs):
-            if done[i]:
-                np.testing.assert_array_equal(e.core.observe()[0].numpy(),
-                                              core.observe()[i].numpy())
+        for i in np.flatnonzero(done.numpy()):
+            np.testing.assert_array_equal(obs[i], core.observe()[i].numpy())
+            np.testing.assert_array_equal(envs[i].action_masks(), core.mask[i].numpy())
     assert min(episodes) >= 5
     assert "dead_end" in ends
+
+
+# -- the one-lane stepper ----------------------------------------------------------------------
+# A 3 x 3 room, S top left, E bottom right, one source on the top right: random walks win often,
+# and with max_moves 1 a win on move 2 (over the limit) is still a win.
+TINY = {"title": "t", "provenance": "p", "grid_size": 3, "start": [0, 2], "exit": [2, 0],
+        "sources": [{"name": "a", "pos": [2, 2], "strength": 1}]}
+
+
+def lane_floors():
+    yield "case1", get_case("case1"), "sources", 30
+    yield "v1-planes", get_case("v1"), "planes", 30
+    yield "release-short", get_case("release"), "sources", 5
+    yield "walls", load_floor("examples/floor-walls.yaml"), "sources", 30
+    yield "walls-planes", load_floor("examples/floor-walls.yaml"), "planes", 12
+    yield "tiny", case_from_dict(TINY), "sources", 30
+    yield "tiny-last-move", case_from_dict(TINY), "planes", 1
+    yield "rooms-16", draw_floor(family_of("rooms-16"), 3)[1], "planes", 40
+    yield "maze-24", draw_floor(family_of("maze-24"), 5)[1], "sources", 60
+
+
+@pytest.mark.parametrize("name, case, observation, max_moves", list(lane_floors()),
+                         ids=[f[0] for f in lane_floors()])
+def test_lane_steps_as_the_batch_bit_for_bit(name, case, observation, max_moves):
+    """GridLane (scalar Python, what RadGridEnv steps) against a one-lane GridBatch: every
+    state, mask, reward, end and observation (with and without noise) equal, over random
+    valid walks with resets, on catalogue cases, walls, family floors, both observations."""
+    reward = RewardConfig("paper", n=2.0, gamma_const=3.0) if name == "case1" else None
+    batch = GridBatch([case], reward, max_moves=max_moves, observation=observation)
+    lane = GridLane(GridBatch([case], reward, max_moves=max_moves, observation=observation))
+    rng = np.random.default_rng(len(name))
+    ends = {FAIL_NONE: 0, FAIL_MOVE_LIMIT: 0, FAIL_DEAD_END: 0}
+    last_move_wins = 0
+    for _ in range(400):
+        assert lane.mask == batch.mask[0].tolist()
+        assert lane.visited == batch.visited[0].tolist()
+        assert (lane.pos, lane.moves) == (int(batch.pos[0]), int(batch.moves[0]))
+        a = random_valid(rng, batch.mask)
+        cell, r, won, fail = batch.step(a)
+        got = lane.step(int(a[0]))
+        assert type(got[1]) is float and type(got[2]) is bool and type(got[3]) is int
+        assert got == (int(cell[0]), float(r[0]), bool(won[0]), int(fail[0]))
+        assert lane.exposure[got[0]] == float(batch.exposure_table[0, cell[0]])
+        noise = rng.uniform(0, 1 / case.grid_size, (1, batch.obs_dim)).astype(np.float32)
+        assert lane.observe().tobytes() == batch.observe()[0].numpy().tobytes()
+        assert lane.observe().dtype == np.float32
+        assert lane.observe(noise[0]).tobytes() == \
+            batch.observe(torch.from_numpy(noise))[0].numpy().tobytes()
+        if won[0] and int(batch.moves[0]) > max_moves:
+            last_move_wins += 1
+        if won[0] or fail[0]:
+            ends[FAIL_NONE if won[0] else int(fail[0])] += 1
+            batch.reset()
+            lane.reset()
+            assert lane.observe().tobytes() == batch.observe()[0].numpy().tobytes()
+    assert sum(ends.values()) >= 5
+    if name.startswith("tiny"):
+        assert ends[FAIL_NONE] > 0  # wins
+    if name == "tiny-last-move":
+        assert last_move_wins > 0
+    if name in ("release-short", "tiny-last-move"):
+        assert ends[FAIL_MOVE_LIMIT] > 0
+    if name in ("case1", "walls", "maze-24"):
+        assert ends[FAIL_DEAD_END] > 0
+
+
+def next_valid(a: int, mask) -> int:
+    """The replacement of an invalid action, written out: the next valid one in index order."""
+    for i in range(8):
+        if mask[(a + i) % 8]:
+            return (a + i) % 8
+    raise AssertionError("no valid move")
+
+
+@pytest.mark.parametrize("kw", [
+    {"case": "case1"},
+    {"case": "v1", "observation": "planes", "max_moves": 8},
+    {"floor": "examples/floor-walls.yaml"},
+    {"family": "rooms-16", "split": "test"},
+    {"family": "hall-40", "max_moves": 50},
+], ids=["case1", "v1-planes-short", "walls", "rooms-16", "hall-40"])
+def test_env_with_noise_and_invalid_actions_is_the_batch(kw):
+    """RadGridEnv (gym.make, its noise on) against a one-lane GridBatch stepped with the
+    replaced actions and observed with the noise drawn as the release draws it,
+    ``Generator.uniform(0, 1/N, D)`` from a generator seeded as the environment's: every output
+    and the rendering equal, over random actions (many invalid), across resets."""
+    env = gym.make("RadGrid-v0", render_mode="ansi", **kw)
+    u = env.unwrapped
+    rng = np.random.default_rng(9)
+    options = {"floor_seed": int(u.floor_seeds[1])} if "family" in kw else None
+    obs, info = env.reset(seed=4, options=options)
+    batch = GridBatch([u.case], u.reward_cfg, max_moves=u.core.max_moves,
+                      observation=u.observation)
+    noise_rng = np.random.default_rng(4)   # what reset(seed=4) seeds np_random with
+    N, D = u.case.grid_size, batch.obs_dim
+    invalid = ends = 0
+    assert obs.tobytes() == batch.observe()[0].numpy().tobytes()  # no noise after reset
+    for _ in range(300):
+        assert info["action_mask"].tolist() == batch.mask[0].long().tolist()
+        want = next_valid(a := int(rng.integers(8)), batch.mask[0].tolist())
+        cell, r, won, fail = batch.step(torch.tensor([want]))
+        noise = noise_rng.uniform(0.0, 1.0 / N, D).astype(np.float32)
+        obs, reward, term, trunc, info = env.step(a)
+        invalid += info["invalid_action"]
+        assert (info["action"], info["invalid_action"]) == (want, want != a)
+        assert obs.dtype == np.float32 and obs.shape == (D,)
+        assert obs.tobytes() == batch.observe(torch.from_numpy(noise)[None])[0].numpy().tobytes()
+        assert type(reward) is float and reward == float(r[0])
+        assert (term, trunc) == (bool(won[0]), int(fail[0]) != FAIL_NONE)
+        assert info["exposure"] == float(batch.exposure_table[0, cell[0]])
+        y, x = divmod(int(cell[0]), N)
+        assert info["position"] == (x, y) and info["moves"] == int(batch.moves[0])
+        assert u.action_masks().tolist() == batch.mask[0].tolist()
+        assert env.render() == render_ascii(u.case, batch.visited[0].numpy(), (x, y))
+        if term or trunc:
+            ends += 1
+            obs, info = env.reset(options=options)
+            batch.reset()
+            assert obs.tobytes() == batch.observe()[0].numpy().tobytes()
+    assert invalid > 50 and ends >= 3
 
 
 # -- reset(which) -----------------------------------------------------------------------------

@@ -1,8 +1,11 @@
 """Batched grid dynamics: R independent floors stepping in lockstep as tensors.
 
 This is the single implementation of the transition rules (paper section II-B-1, as the
-authors' release does them). The Gymnasium class :class:`raddqn.world.env.RadGridEnv` wraps it with
-R = 1 and the trainer steps it with one environment per run.
+authors' release does them): :class:`GridBatch` over R floors as tensors, which the trainer
+steps with one environment per run and the native vector environment with one per
+sub-environment, and :class:`GridLane`, the same rules for one lane of a batch in scalar Python,
+which the Gymnasium class :class:`raddqn.world.env.RadGridEnv` steps (the batch builds the
+tables both read; ``tests/test_core.py`` checks the two bit for bit).
 
 Rules:
 - Eight moves, :data:`ACTIONS`, in the release's order mapped into the paper frame.
@@ -30,7 +33,7 @@ import torch
 from .cases import Case
 from .reward import RewardConfig, exposure_field, reward_field
 
-__all__ = ["ACTIONS", "ACTION_NAMES", "GridBatch", "FAIL_NONE", "FAIL_MOVE_LIMIT", "FAIL_DEAD_END",
+__all__ = ["ACTIONS", "ACTION_NAMES", "GridBatch", "GridLane", "FAIL_NONE", "FAIL_MOVE_LIMIT", "FAIL_DEAD_END",
            "render_ascii", "MAX_MOVES", "OBSERVATION_NOISE", "OBSERVATIONS", "PLANES",
            "observation_planes", "observation_size"]
 
@@ -243,6 +246,86 @@ class GridBatch:
         over = self.moves > self.max_moves
         fail = (over | ~self.mask.any(1)).long() * (2 - over.long()) * (~won)
         return cell, reward, won, fail
+
+
+class GridLane:
+    """One lane of a :class:`GridBatch` stepped with scalar Python: the same rules as
+    :meth:`GridBatch.reset`, :meth:`GridBatch.step` and :meth:`GridBatch.observe` for one
+    floor, on plain copies of the lane's tables (read once, here), without a tensor operation
+    per step (a one-lane batch spends tens of microseconds a step in small tensor operations;
+    this is what :class:`raddqn.world.env.RadGridEnv` steps). ``tests/test_core.py`` checks
+    the two bit for bit on random walks (invalid moves are the caller's to replace, as
+    with the batch).
+
+    State: ``pos`` (the cell), ``moves``, ``visited`` (a list of C booleans) and ``mask``
+    (the 8 valid moves from ``pos``, a list of booleans); ``reward`` and ``exposure`` are the
+    lane's tables as Python floats (the batch's dtype rounded, as ``float(tensor)`` gives
+    them).
+    """
+
+    def __init__(self, batch: GridBatch, lane: int = 0):
+        i = lane
+        self.N, self.C, self.obs_dim = batch.N, batch.C, batch.obs_dim
+        self.max_moves, self.observation = batch.max_moves, batch.observation
+        self.nbr = batch.nbr_safe.tolist()                 # (C, 8) target cells
+        self.open_moves = batch.open_moves[i].tolist()     # (C, 8) inside, not a source/wall
+        self.reward = batch.reward_table[i].tolist()
+        self.exposure = batch.exposure_table[i].tolist()
+        self.start, self.exit = int(batch.start[i]), int(batch.exit[i])
+        self.base_obs = batch.base_obs[i].numpy().copy()
+        self.dtype = self.base_obs.dtype
+        # observe(): the agent plane is the first of both observations; the visited plane's
+        # offset with "planes". Both planes are 0 in base_obs, so the state's ones can be
+        # written into a copy of it (``_clean``) and the noise added after: x + 1 == 1 + x.
+        self._visited_at = PLANES.index("visited") * self.C if self.observation == "planes" \
+            else None
+        self.reset()
+
+    def reset(self) -> None:
+        """Back on S, S the only visited cell (:meth:`GridBatch.reset`)."""
+        self.pos, self.moves = self.start, 0
+        self.visited = [False] * self.C
+        self.visited[self.start] = True
+        self.mask = self._valid()
+        self._clean = clean = self.base_obs.copy()
+        clean[self.start] = 1
+        if self._visited_at is not None:
+            clean[self._visited_at + self.start] = 1
+
+    def _valid(self) -> list[bool]:
+        # GridBatch.valid_mask: an open move onto a cell not visited
+        visited = self.visited
+        return [o and not visited[t]
+                for o, t in zip(self.open_moves[self.pos], self.nbr[self.pos], strict=True)]
+
+    def step(self, action: int) -> tuple[int, float, bool, int]:
+        """Move by the (valid) ``action``: ``(cell, reward, won, fail)`` as
+        :meth:`GridBatch.step` gives them for one lane, as Python scalars."""
+        old = self.pos
+        cell = self.pos = self.nbr[old][action]
+        self.visited[cell] = True
+        self.moves += 1
+        self.mask = self._valid()
+        won = cell == self.exit
+        if won:
+            fail = FAIL_NONE
+        elif self.moves > self.max_moves:
+            fail = FAIL_MOVE_LIMIT
+        elif not any(self.mask):
+            fail = FAIL_DEAD_END
+        else:
+            fail = FAIL_NONE
+        clean = self._clean
+        clean[old] = 0
+        clean[cell] = 1
+        if self._visited_at is not None:
+            clean[self._visited_at + cell] = 1
+        return cell, self.reward[cell], won, fail
+
+    def observe(self, noise: np.ndarray | None = None) -> np.ndarray:
+        """``(obs_dim,)`` observation of the state, plus ``noise`` (an array of ``obs_dim``
+        in the lane's dtype) if given: a new array (:meth:`GridBatch.observe`)."""
+        return self._clean.copy() if noise is None else self._clean + noise
 
 
 def render_ascii(case: Case, visited=None, agent: tuple[int, int] | None = None) -> str:

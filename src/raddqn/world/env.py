@@ -11,7 +11,6 @@ from collections.abc import Mapping
 
 import gymnasium as gym
 import numpy as np
-import torch
 from gymnasium import spaces
 
 from .cases import Case
@@ -23,6 +22,7 @@ from .core import (
     OBSERVATION_NOISE,
     OBSERVATIONS,
     GridBatch,
+    GridLane,
     render_ascii,
 )
 from .families import FamilyError, draw_floor, family_of, floor_info, split_seeds
@@ -49,8 +49,10 @@ class RadGridEnv(gym.Env):
     floor file's N x M grid with walls (``floor=``, ``docs/floors.md``), or a floor drawn from
     a generated family's split at each ``reset`` (``family=``, ``split=``). A source or wall
     cell is impassable and the agent may not revisit a cell in an episode. A thin
-    wrapper of :class:`raddqn.world.core.GridBatch` with one floor: the trainer steps the same core,
-    so both share one implementation of the rules.
+    wrapper of the core :mod:`raddqn.world.core` with one floor: a
+    :class:`~raddqn.world.core.GridBatch` builds the floor's tables (``core``; the trainer steps
+    such a batch) and a :class:`~raddqn.world.core.GridLane` over them steps the episode in
+    scalar Python (``lane``), so all share one implementation of the rules.
 
     ## Action Space
     ``Discrete(8)``: the moves :data:`raddqn.world.core.ACTIONS` as (dx, dy), in the release's index
@@ -165,7 +167,8 @@ class RadGridEnv(gym.Env):
         self.reward_cfg = RewardConfig(mode=reward_mode, n=n, gamma_const=gamma_const)
         self.noise, self.render_mode, self._max_moves = noise, render_mode, max_moves
         self.family, self.split, self.floor_seeds = None, None, None
-        self._floors: dict[int, tuple[Case, GridBatch, dict]] = {}
+        self._floors: dict[int, tuple[Case, GridBatch, dict, GridLane]] = {}
+        self._xy_key: tuple[int, int] | None = None
         if family is not None:
             self._family(family, "train" if split is None else split, observation)
             self._use(self.floor_seeds[0])
@@ -173,7 +176,8 @@ class RadGridEnv(gym.Env):
             case = load_floor(floor) if floor is not None else resolve_case(
                 "case1" if case is None else case, cases_path)
             self.observation = "sources" if observation is None else observation
-            self._set_floor(*self._build(case))
+            built = self._build(case)
+            self._set_floor(*built, GridLane(built[1]))
         N = self.case.grid_size
         self.observation_space = spaces.Box(0.0, 1.0 + 1.0 / N, (self.core.obs_dim,), np.float32)
         self.action_space = spaces.Discrete(len(ACTIONS))
@@ -208,14 +212,21 @@ class RadGridEnv(gym.Env):
                          observation=self.observation)
         return case, core, floor_info(case)
 
-    def _set_floor(self, case: Case, core: GridBatch, info: dict) -> None:
-        self.case, self.core, self._floor_info = case, core, info
+    def _set_floor(self, case: Case, core: GridBatch, info: dict, lane: GridLane) -> None:
+        # core: the floor's tables (its own state is not the episode's); lane: the episode
+        self.case, self.core, self._floor_info, self.lane = case, core, info, lane
+        N = case.grid_size
+        self._noise_high = 1.0 / N
+        if self._xy_key != (N, core.C):  # once: a family's floors share one size
+            # the (x, y) of each cell, the info's position
+            self._xy_key, self._xy_of = (N, core.C), [divmod(c, N)[::-1] for c in range(core.C)]
 
     def _use(self, floor_seed: int) -> None:
         """Play floor ``floor_seed`` of the family (built once, then kept in a cache)."""
         built = self._floors.pop(floor_seed, None)
         if built is None:
             built = self._build(draw_floor(self.fam, floor_seed)[1])
+            built = (*built, GridLane(built[1]))
             if len(self._floors) >= FLOOR_CACHE:
                 self._floors.pop(next(iter(self._floors)))
         self._floors[floor_seed] = built
@@ -223,18 +234,18 @@ class RadGridEnv(gym.Env):
         self.floor_seed = floor_seed
 
     def _xy(self) -> tuple[int, int]:
-        y, x = divmod(int(self.core.pos[0]), self.case.grid_size)
-        return x, y
+        return self._xy_of[self.lane.pos]
 
     def _info(self, exposure: float = 0.0, won: bool = False, failure: str = "", **kw) -> dict:
+        lane = self.lane
         return {
-            "position": self._xy(),
+            "position": self._xy_of[lane.pos],
             # np.int8, 1 for a valid move: the mask format of action_space.sample(mask=...)
-            "action_mask": self.core.mask[0].numpy().astype(np.int8),
+            "action_mask": np.array(lane.mask, dtype=np.int8),
             "exposure": exposure,
             "won": won,
             "failure": failure,
-            "moves": int(self.core.moves[0]),
+            "moves": lane.moves,
             "floor": dict(self._floor_info),
             **kw,
         }
@@ -242,7 +253,7 @@ class RadGridEnv(gym.Env):
     def action_masks(self) -> np.ndarray:
         """The valid moves from the agent's cell: 8 booleans in action order (sb3-contrib's
         ``action_masks()`` for MaskablePPO; ``info["action_mask"]`` as booleans)."""
-        return self.core.mask[0].numpy().copy()
+        return np.array(self.lane.mask, dtype=bool)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
@@ -254,32 +265,33 @@ class RadGridEnv(gym.Env):
                 raise ValueError(f"RadGrid-v0: options floor_seed={floor_seed!r} is not a seed "
                                  f"of {self.family}'s {self.split} split")
             self._use(int(floor_seed))
-        self.core.reset()
+        self.lane.reset()
         self._done = False
-        return self.core.observe()[0].numpy(), self._info()
+        return self.lane.observe(), self._info()
 
     def step(self, action):
         if self._done:
             raise RuntimeError("the episode has ended: call reset() before step()")
         a = int(action)
-        mask = self.core.mask[0].numpy()
+        lane = self.lane
+        mask = lane.mask
         invalid = not mask[a]
         if invalid:  # the next valid move in index order (a dead end ends the episode earlier)
             a = next((a + i) % len(ACTIONS) for i in range(1, len(ACTIONS) + 1)
                      if mask[(a + i) % len(ACTIONS)])
-        cell, reward, won, fail = self.core.step(torch.tensor([a]))
+        cell, reward, won, fail = lane.step(a)
         noise = None
         if self.noise:
-            noise = torch.from_numpy(self.np_random.uniform(
-                0.0, 1.0 / self.case.grid_size, self.core.obs_dim).astype(np.float32))[None]
-        obs = self.core.observe(noise)[0].numpy()
-        won, fail = bool(won[0]), int(fail[0])
+            # Generator.uniform(0, h, D) is 0 + h * random(D), element by element (NumPy's
+            # random_uniform): the same numbers, without uniform's own overhead
+            noise = (self.np_random.random(lane.obs_dim) * self._noise_high).astype(lane.dtype)
+        obs = lane.observe(noise)
         self._done = won or fail != 0
-        info = self._info(float(self.core.exposure_table[0, cell[0]]), won,
-                          _FAILURES.get(fail, ""), action=a, invalid_action=invalid)
-        return obs, float(reward[0]), won, fail != 0, info
+        info = self._info(lane.exposure[cell], won, _FAILURES.get(fail, ""), action=a,
+                          invalid_action=invalid)
+        return obs, reward, won, fail != 0, info
 
     def render(self):
         if self.render_mode != "ansi":
             return None
-        return render_ascii(self.case, self.core.visited[0].numpy(), self._xy())
+        return render_ascii(self.case, np.array(self.lane.visited), self._xy())
