@@ -150,8 +150,10 @@ class GridBatch:
         self.nbr = nbr
         self.nbr_in = nbr >= 0
         self.nbr_safe = nbr.clamp(min=0)
-        rew = np.stack([reward_field(c, reward).ravel() for c in cases])
-        expo = np.stack([exposure_field(c, reward.gamma_const).ravel() for c in cases])
+        fields = [exposure_field(c, reward.gamma_const) for c in cases]
+        expo = np.stack([f.ravel() for f in fields])
+        rew = np.stack([reward_field(c, reward, f).ravel()
+                        for c, f in zip(cases, fields, strict=True)])
         passable = np.stack([c.passable().ravel() for c in cases])  # not a source or wall
         self.passable = torch.as_tensor(passable, device=dev)
         # (R, C, 8): the move stays inside the grid and does not enter a source or a wall

@@ -85,8 +85,11 @@ def exposure_field(case: Case, gamma_const: float = 1.0) -> np.ndarray:
     return field
 
 
-def reward_field(case: Case, cfg: RewardConfig | None = None) -> np.ndarray:
-    """Reward received on entering each cell, ``[y, x]``; ``-inf`` on source cells."""
+def reward_field(case: Case, cfg: RewardConfig | None = None,
+                 exposure: np.ndarray | None = None) -> np.ndarray:
+    """Reward received on entering each cell, ``[y, x]``; ``-inf`` on source cells.
+    ``exposure``: ``exposure_field(case, cfg.gamma_const)`` if already computed (on a
+    shielded floor it costs most of building the floor's tables)."""
     cfg = cfg or RewardConfig()
     x, y = _grid(case)
     ex, ey = case.exit
@@ -94,7 +97,7 @@ def reward_field(case: Case, cfg: RewardConfig | None = None) -> np.ndarray:
     d2[ey, ex] = 1.0  # replaced below
     pull = cfg.n / d2 if cfg.mode == "release" else cfg.n / np.sqrt(d2)
     pull[ey, ex] = cfg.n / cfg.exit_offset
-    return pull - exposure_field(case, cfg.gamma_const)
+    return pull - (exposure_field(case, cfg.gamma_const) if exposure is None else exposure)
 
 
 def path_exposure(case: Case, path, gamma_const: float = 1.0) -> float:
