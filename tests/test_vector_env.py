@@ -120,15 +120,39 @@ def test_render_and_errors():
         RadGridVectorEnv(num_envs=0)
 
 
-def test_the_env_bench_prints_both_kinds_side_by_side(capsys):
+def test_the_env_bench_prints_the_single_env_and_both_kinds_side_by_side(capsys):
     from raddqn.cli import main
 
     assert main(["bench", "--env", "--env-sizes", "1", "3", "--env-sync-max", "1",
                  "--env-seconds", "0.01"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert lines[1].split() == ["noise", "B", "sync", "steps/s", "native", "steps/s",
+    assert lines[1].split()[:3] == ["noise", "single", "steps/s"]
+    single = [ln.split() for ln in lines[2:4]]
+    assert [r[0] for r in single] == ["off", "on"]
+    assert all(float(r[1].replace(",", "")) > 0 for r in single)
+    assert lines[4].split() == ["noise", "B", "sync", "steps/s", "native", "steps/s",
                                 "native/sync"]
-    rows = [ln.split() for ln in lines[2:]]
+    rows = [ln.split() for ln in lines[5:]]
     assert [r[:2] for r in rows] == [["off", "1"], ["off", "3"], ["on", "1"], ["on", "3"]]
     assert rows[0][4].endswith("x") and rows[1][2] == "-" and rows[1][4] == "-"
     assert float(rows[1][3].replace(",", "")) > 0
+
+
+def test_build_floors_builds_the_split_once_and_changes_no_number():
+    """build_floors() generates the floors the resets would (the same tables: the outputs
+    equal those of an environment that built them at its resets)."""
+    kw = {"num_envs": 3, "vectorization_mode": "vector_entry_point", "family": "rooms-16",
+          "split": "test", "noise": True}
+    warm, cold = gym.make_vec("RadGrid-v0", **kw), gym.make_vec("RadGrid-v0", **kw)
+    seeds = [int(k) for k in warm.floor_seeds[:5]]
+    assert warm.build_floors(seeds) == 5 and warm.build_floors(seeds) == 0
+    with pytest.raises(ValueError, match="not seeds"):
+        warm.build_floors([-1])
+    same(warm.reset(seed=3, options={"floor_seed": seeds[2]}),
+         cold.reset(seed=3, options={"floor_seed": seeds[2]}), "reset")
+    rng = np.random.default_rng(0)
+    for t in range(40):
+        a = rng.integers(0, 8, 3)
+        same(warm.step(a), cold.step(a), f"step {t}")
+    assert gym.make_vec("RadGrid-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                        noise=False).build_floors() == 0  # a case: nothing to build

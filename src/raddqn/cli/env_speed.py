@@ -1,7 +1,11 @@
-"""Environment speed (``raddqn bench --env``): steps per second of ``SyncVectorEnv`` over
-``RadGrid-v0`` and of the native vector environment (:mod:`raddqn.world.vector_env`), side by
+"""Environment speed (``raddqn bench --env``): steps per second of the single environment
+(``gymnasium.make("RadGrid-v0")`` in a plain loop), then of ``SyncVectorEnv`` over
+``RadGrid-v0`` and of the native vector environment (:mod:`raddqn.world.vector_env`) side by
 side in one process, at several batch sizes, with and without the observation noise, under
-random valid actions. Prints a table; asserts nothing."""
+random valid actions. On a family the native environment first builds the split's floors
+(untimed; it keeps 2048), so its rows time stepping; a single environment keeps 64 floors, so
+its row and ``SyncVectorEnv``'s include building floors at resets, as a user's loop would.
+Prints the tables; asserts nothing."""
 
 from __future__ import annotations
 
@@ -10,10 +14,38 @@ import time
 
 import numpy as np
 
-__all__ = ["KINDS", "env_steps_per_second", "run_env_bench"]
+__all__ = ["KINDS", "env_steps_per_second", "run_env_bench", "single_steps_per_second"]
 
 #: the vector environments compared: make_vec's vectorization modes
 KINDS = {"sync": "sync", "native": "vector_entry_point"}
+
+
+def single_steps_per_second(noise: bool = True, seconds: float = 1.0, min_steps: int = 3,
+                            seed: int = 0, **env_kw) -> tuple[float, int]:
+    """``(steps per second, steps timed)`` of one ``gymnasium.make("RadGrid-v0")`` (through
+    Gymnasium's default wrappers) in a plain loop: random valid actions (uniform over
+    ``info["action_mask"]``), ``reset()`` when an episode ends, for at least ``seconds`` and
+    ``min_steps`` steps after one untimed step. ``env_kw``: ``RadGrid-v0``'s arguments."""
+    import gymnasium as gym  # here: the training bench runs without gymnasium
+
+    env = gym.make("RadGrid-v0", noise=noise, **env_kw)
+    rng = np.random.default_rng(seed)
+    _, info = env.reset(seed=seed)
+
+    def step(info):
+        _, _, term, trunc, info = env.step(int(np.argmax(info["action_mask"] * rng.random(8))))
+        return env.reset()[1] if term or trunc else info
+
+    info = step(info)
+    steps = 0
+    t = time.perf_counter()
+    while steps < min_steps or time.perf_counter() - t < seconds:
+        for _ in range(100):
+            info = step(info)
+        steps += 100
+    wall = time.perf_counter() - t
+    env.close()
+    return steps / wall, steps
 
 
 def env_steps_per_second(kind: str, num_envs: int, noise: bool = True, seconds: float = 1.0,
@@ -22,12 +54,16 @@ def env_steps_per_second(kind: str, num_envs: int, noise: bool = True, seconds: 
     or ``"native"``) over ``num_envs`` sub-environments: random valid actions (uniform over
     each ``infos["action_mask"]``), autoresets included, for at least ``seconds`` and
     ``min_steps`` vector steps after one untimed step. ``env_kw``: ``RadGrid-v0``'s
-    arguments (``case``, ``family``, ...)."""
+    arguments (``case``, ``family``, ...). On a family the native environment builds its
+    split's floors before the clock starts (:meth:`~raddqn.world.vector_env.RadGridVectorEnv.
+    build_floors`)."""
     import gymnasium as gym  # here: the training bench runs without gymnasium
 
     # RadGrid-v0 is registered: importing raddqn (this module's package) registered it
     env = gym.make_vec("RadGrid-v0", num_envs=num_envs, vectorization_mode=KINDS[kind],
                        noise=noise, **env_kw)
+    if kind == "native":
+        env.build_floors()
     rng = np.random.default_rng(seed)
     _, info = env.reset(seed=seed)
 
@@ -47,16 +83,23 @@ def env_steps_per_second(kind: str, num_envs: int, noise: bool = True, seconds: 
 
 def run_env_bench(sizes=(1, 64, 1024, 4096), sync_max: int = 1024, seconds: float = 1.0,
                   noises=(False, True), out=print, **env_kw) -> list[dict]:
-    """The table: for each noise setting and size, the native environment's steps/s and,
-    up to ``sync_max`` sub-environments, ``SyncVectorEnv``'s and the ratio. Returns the rows."""
+    """The tables: for each noise setting the single environment's steps/s; then for each
+    noise setting and size the native environment's steps/s and, up to ``sync_max``
+    sub-environments, ``SyncVectorEnv``'s and the ratio. Returns the rows (the single
+    environment's with ``num_envs`` None)."""
     import torch
 
     where = ", ".join(f"{k}={v}" for k, v in env_kw.items()) or "case=case1"
     out(f"machine: {platform.processor() or platform.machine()}, torch "
         f"{torch.get_num_threads()} threads; RadGrid-v0 {where}; random valid actions, "
         f"at least {seconds:g} s a row")
-    out(f"{'noise':<7}{'B':>6}{'sync steps/s':>15}{'native steps/s':>17}{'native/sync':>13}")
     rows = []
+    out(f"{'noise':<7}{'single steps/s':>15}   (gym.make, a plain loop)")
+    for noise in noises:
+        single, _ = single_steps_per_second(noise, seconds, **env_kw)
+        rows.append({"noise": noise, "num_envs": None, "single": single})
+        out(f"{'on' if noise else 'off':<7}{single:>15,.0f}")
+    out(f"{'noise':<7}{'B':>6}{'sync steps/s':>15}{'native steps/s':>17}{'native/sync':>13}")
     for noise in noises:
         for B in sizes:
             native, _ = env_steps_per_second("native", B, noise, seconds, **env_kw)

@@ -10,7 +10,8 @@ fresh batch ticks as often as its longest run moves), and the matrix-multiply wo
 measured in the same process.
 
 ``--env`` measures the environments instead (:mod:`raddqn.cli.env_speed`): steps per second of
-``SyncVectorEnv`` over ``RadGrid-v0`` and of the native vector environment, side by side.
+the single ``RadGrid-v0``, then of ``SyncVectorEnv`` over it and of the native vector
+environment, side by side.
 
 ``--step`` picks the training step (:mod:`raddqn.agent.fused`); ``--compare`` trains each benchmark
 with the reference and the fused step alternately (``--repeat`` pairs, on the same work) and
@@ -133,8 +134,9 @@ def add_bench_command(sub) -> None:
     add_cases_flag(p)
     e = p.add_argument_group(
         "environment speed (--env)",
-        "instead of training: steps/s of SyncVectorEnv over RadGrid-v0 and of the native "
-        "vector environment side by side, with and without the noise (raddqn.cli.env_speed)")
+        "instead of training: steps/s of the single RadGrid-v0, then of SyncVectorEnv over it "
+        "and of the native vector environment side by side, with and without the noise "
+        "(raddqn.cli.env_speed)")
     e.add_argument("--env", action="store_true",
                    help="measure the environments instead of the training")
     e.add_argument("--env-sizes", type=positive_int, nargs="+", default=[1, 64, 1024, 4096],

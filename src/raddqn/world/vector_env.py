@@ -130,14 +130,7 @@ class RadGridVectorEnv(VectorEnv):
             k = int(k)
             if k == self.floor_seed[i]:
                 continue
-            built = self._floors.pop(k, None)
-            if built is None:  # generated and built once, then kept (shared by the lanes)
-                case, core, info = s._build(draw_floor(s.fam, k)[1])
-                built = case, [getattr(core, name)[0] for name in _FLOOR_TABLES], info
-                if len(self._floors) >= VECTOR_FLOOR_CACHE:
-                    self._floors.pop(next(iter(self._floors)))
-            self._floors[k] = built
-            case, tables, info = built
+            case, tables, info = self._floor(k)
             for name, table in zip(_FLOOR_TABLES, tables, strict=True):
                 getattr(self.core, name)[i] = table
             self.core.cases[i] = case
@@ -146,6 +139,36 @@ class RadGridVectorEnv(VectorEnv):
             self._noise_high[i] = 1.0 / case.grid_size
             self.floor_seed[i] = k
             self._floor_dirty = True
+
+    def _floor(self, k: int) -> tuple:
+        """Floor k of the family: ``(case, tables, info)``, generated and built once, then kept
+        (shared by the lanes; the least recently drawn dropped first)."""
+        built = self._floors.pop(k, None)
+        if built is None:
+            s = self._single
+            case, core, info = s._build(draw_floor(s.fam, k)[1])
+            built = case, [getattr(core, name)[0] for name in _FLOOR_TABLES], info
+            if len(self._floors) >= VECTOR_FLOOR_CACHE:
+                self._floors.pop(next(iter(self._floors)))
+        self._floors[k] = built
+        return built
+
+    def build_floors(self, seeds=None) -> int:
+        """Family: generate and build the floors ``seeds`` (default: the split's, as many as
+        the environment keeps, ``VECTOR_FLOOR_CACHE``) now rather than at the resets that
+        first draw them. Returns how many were built (0 without a family)."""
+        if self.family is None:
+            return 0
+        s = self._single
+        seeds = self.floor_seeds[:VECTOR_FLOOR_CACHE] if seeds is None else list(seeds)
+        bad = [k for k in seeds if k not in s._seed_set]
+        if bad:
+            raise ValueError(f"RadGrid-v0: floor seeds {bad[:3]} are not seeds of "
+                             f"{self.family}'s {self.split} split")
+        new = [k for k in dict.fromkeys(int(k) for k in seeds) if k not in self._floors]
+        for k in new:
+            self._floor(k)
+        return len(new)
 
     def _floors_changed(self) -> None:
         """The ``floor`` info's arrays over all lanes (``SyncVectorEnv``'s dtypes: from the
