@@ -95,7 +95,7 @@ class RadGridVectorEnv(VectorEnv):
         self.floor_seed = np.full(B, -1 if s.family is None else s.floor_seed, dtype=np.int64)
         self._width = np.full(B, s.case.grid_size, dtype=np.int64)
         self._noise_high = np.full(B, 1.0 / s.case.grid_size)
-        self._floors_changed()
+        self._floor_info_arrays()
         self._rngs: list[np.random.Generator | None] = [None] * B
         self._obs = np.zeros((B, self.obs_dim), dtype=np.float32)
         self._noise64 = np.zeros((B, self.obs_dim)) if self.noise else None
@@ -123,6 +123,7 @@ class RadGridVectorEnv(VectorEnv):
         if floor_seed is not None and floor_seed not in s._seed_set:
             raise ValueError(f"RadGrid-v0: options floor_seed={floor_seed!r} is not a seed "
                              f"of {self.family}'s {self.split} split")
+        moved, tables = [], []
         for i in lanes:
             k = floor_seed
             if k is None:
@@ -130,15 +131,22 @@ class RadGridVectorEnv(VectorEnv):
             k = int(k)
             if k == self.floor_seed[i]:
                 continue
-            case, tables, info = self._floor(k)
-            for name, table in zip(_FLOOR_TABLES, tables, strict=True):
-                getattr(self.core, name)[i] = table
+            case, lane_tables, info = self._floor(k)
+            moved.append(int(i))
+            tables.append(lane_tables)
             self.core.cases[i] = case
             self._floor_info[i] = dict(info)
+            # the floor info's arrays, lane i's entries (a family's floor info has the same
+            # types on every floor, floor_info's str, int and str, so their dtypes stay)
+            for key, arr in self._floor_arrays.items():
+                arr[i] = info[key]
             self._width[i] = case.grid_size
             self._noise_high[i] = 1.0 / case.grid_size
             self.floor_seed[i] = k
-            self._floor_dirty = True
+        if moved:  # one copy per table for all the lanes that changed floor
+            idx = torch.tensor(moved)
+            for j, name in enumerate(_FLOOR_TABLES):
+                getattr(self.core, name)[idx] = torch.stack([t[j] for t in tables])
 
     def _floor(self, k: int) -> tuple:
         """Floor k of the family: ``(case, tables, info)``, generated and built once, then kept
@@ -170,9 +178,10 @@ class RadGridVectorEnv(VectorEnv):
             self._floor(k)
         return len(new)
 
-    def _floors_changed(self) -> None:
+    def _floor_info_arrays(self) -> None:
         """The ``floor`` info's arrays over all lanes (``SyncVectorEnv``'s dtypes: from the
-        first lane's value, an object array for None and strings)."""
+        first lane's value, an object array for None and strings); a lane's floor change
+        writes its entries."""
         self._floor_arrays = {}
         for key in self._floor_info[0]:
             vals = [f[key] for f in self._floor_info]
@@ -183,15 +192,12 @@ class RadGridVectorEnv(VectorEnv):
                 arr = np.empty(self.num_envs, dtype=object)
                 arr[:] = vals
             self._floor_arrays[key] = arr
-        self._floor_dirty = False
 
     # -- infos ------------------------------------------------------------------------------
     def _infos(self, present: np.ndarray, exposure, won, fail, acted=None, action=None,
                invalid=None) -> dict:
         """The infos ``SyncVectorEnv`` gathers from the lanes ``present`` (reset or stepped);
         ``action`` and ``invalid_action`` from the lanes ``acted``."""
-        if self._floor_dirty:
-            self._floors_changed()
         all_there = bool(present.all())
         core = self.core
         pos = core.pos.numpy()
