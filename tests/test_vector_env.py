@@ -65,7 +65,8 @@ def test_make_vec_returns_the_native_vector_env():
     ({"noise": True, "max_moves": 6, "reward_mode": "paper", "n": 2.0}, 4, 40),
     ({"noise": True, "case": "v1", "observation": "planes"}, 3, 90),
     ({"noise": True, "family": "rooms-16", "split": "test"}, 3, 60),
-], ids=["case1", "case1-noise", "short-paper", "v1-planes", "rooms-16-test"])
+    ({"noise": False, "family": "rooms-16"}, 16, 70),
+], ids=["case1", "case1-noise", "short-paper", "v1-planes", "rooms-16-test", "rooms-16-B16"])
 def test_bit_for_bit_as_sync_vector_env(kw, B, steps):
     """Random actions (many invalid), the same seeds: every output and the masks equal, across
     autoresets; a second reset with a list of seeds and a partial reset too."""
