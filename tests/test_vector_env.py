@@ -94,6 +94,40 @@ def test_bit_for_bit_as_sync_vector_env(kw, B, steps):
     assert ends >= B and invalid > 0  # autoresets and replaced actions were exercised
 
 
+@pytest.mark.parametrize("kw", [{"noise": True}, {"noise": True, "case": "v1",
+                                               "observation": "planes"},
+                                {"noise": False, "family": "rooms-16", "split": "test"}],
+                         ids=["case1-noise", "v1-planes", "rooms-16"])
+def test_copy_false_hands_out_one_array_with_sync_vector_envs_numbers(kw):
+    """copy=False, as SyncVectorEnv(copy=False): the same array every call, overwritten, with
+    the numbers of SyncVectorEnv (copy=False too) across autoresets and a partial reset."""
+    B = 4
+    ref = gym.make_vec("RadGrid-v0", num_envs=B, vectorization_mode="sync",
+                       vector_kwargs={"copy": False}, **kw)
+    vec = gym.make_vec("RadGrid-v0", num_envs=B, vectorization_mode="vector_entry_point",
+                       copy=False, **kw)
+    assert vec.copy is False and ref.copy is False
+    o1, i1 = ref.reset(seed=3)
+    o2, i2 = vec.reset(seed=3)
+    same((o1, i1), (o2, i2), "reset")
+    rng = np.random.default_rng(1)
+    ends = 0
+    for t in range(90):
+        if t == 20:
+            part = np.arange(B) % 2 == 1
+            out = vec.reset(options={"reset_mask": part.copy()})
+            same(ref.reset(options={"reset_mask": part.copy()}), out, "reset(mask)")
+            assert out[0] is o2
+        a = rng.integers(0, 8, B)
+        r1, r2 = ref.step(a), vec.step(a)
+        same(r1, r2, f"step {t}")
+        assert r1[0] is o1 and r2[0] is o2  # one array, overwritten
+        ends += int((r2[2] | r2[3]).sum())
+    assert ends >= B
+    with pytest.raises(ValueError, match="copy"):
+        RadGridVectorEnv(num_envs=2, copy="no")
+
+
 def test_family_lanes_play_their_own_floors_and_a_named_floor():
     ref, vec = pair(4, family="rooms-16", noise=False)
     o1, i1 = ref.reset(seed=2, options={"floor_seed": int(vec.floor_seeds[3])})
@@ -132,11 +166,12 @@ def test_the_env_bench_prints_the_single_env_and_both_kinds_side_by_side(capsys)
     assert [r[0] for r in single] == ["off", "on"]
     assert all(float(r[1].replace(",", "")) > 0 for r in single)
     assert lines[4].split() == ["noise", "B", "sync", "steps/s", "native", "steps/s",
-                                "native/sync"]
+                                "native/sync", "native", "copy=False"]
     rows = [ln.split() for ln in lines[5:]]
     assert [r[:2] for r in rows] == [["off", "1"], ["off", "3"], ["on", "1"], ["on", "3"]]
     assert rows[0][4].endswith("x") and rows[1][2] == "-" and rows[1][4] == "-"
-    assert float(rows[1][3].replace(",", "")) > 0
+    assert all(float(r[3].replace(",", "")) > 0 and float(r[5].replace(",", "")) > 0
+               for r in rows)
 
 
 def test_build_floors_builds_the_split_once_and_changes_no_number():

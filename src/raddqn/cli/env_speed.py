@@ -1,8 +1,9 @@
 """Environment speed (``raddqn bench --env``): steps per second of the single environment
 (``gymnasium.make("RadGrid-v0")`` in a plain loop), then of ``SyncVectorEnv`` over
 ``RadGrid-v0`` and of the native vector environment (:mod:`raddqn.world.vector_env`) side by
-side in one process, at several batch sizes, with and without the observation noise, under
-random valid actions. On a family the native environment first builds the split's floors
+side in one process (the native one also with ``copy=False``: one observation array,
+overwritten each step), at several batch sizes, with and without the observation noise,
+under random valid actions. On a family the native environment first builds the split's floors
 (untimed; it keeps 2048), so its rows time stepping; a single environment keeps 64 floors, so
 its row and ``SyncVectorEnv``'s include building floors at resets, as a user's loop would.
 Prints the tables; asserts nothing."""
@@ -49,19 +50,22 @@ def single_steps_per_second(noise: bool = True, seconds: float = 1.0, min_steps:
 
 
 def env_steps_per_second(kind: str, num_envs: int, noise: bool = True, seconds: float = 1.0,
-                         min_steps: int = 3, seed: int = 0, **env_kw) -> tuple[float, int]:
+                         min_steps: int = 3, seed: int = 0, copy: bool = True,
+                         **env_kw) -> tuple[float, int]:
     """``(sub-environment steps per second, vector steps timed)`` of ``kind`` (``"sync"``
     or ``"native"``) over ``num_envs`` sub-environments: random valid actions (uniform over
     each ``infos["action_mask"]``), autoresets included, for at least ``seconds`` and
-    ``min_steps`` vector steps after one untimed step. ``env_kw``: ``RadGrid-v0``'s
+    ``min_steps`` vector steps after one untimed step. ``copy``: the vector environment's
+    (``SyncVectorEnv``'s through ``vector_kwargs``). ``env_kw``: ``RadGrid-v0``'s
     arguments (``case``, ``family``, ...). On a family the native environment builds its
     split's floors before the clock starts (:meth:`~raddqn.world.vector_env.RadGridVectorEnv.
     build_floors`)."""
     import gymnasium as gym  # here: the training bench runs without gymnasium
 
     # RadGrid-v0 is registered: importing raddqn (this module's package) registered it
+    copy_kw = {"copy": copy} if kind == "native" else {"vector_kwargs": {"copy": copy}}
     env = gym.make_vec("RadGrid-v0", num_envs=num_envs, vectorization_mode=KINDS[kind],
-                       noise=noise, **env_kw)
+                       noise=noise, **copy_kw, **env_kw)
     if kind == "native":
         env.build_floors()
     rng = np.random.default_rng(seed)
@@ -84,8 +88,9 @@ def env_steps_per_second(kind: str, num_envs: int, noise: bool = True, seconds: 
 def run_env_bench(sizes=(1, 64, 1024, 4096), sync_max: int = 1024, seconds: float = 1.0,
                   noises=(False, True), out=print, **env_kw) -> list[dict]:
     """The tables: for each noise setting the single environment's steps/s; then for each
-    noise setting and size the native environment's steps/s and, up to ``sync_max``
-    sub-environments, ``SyncVectorEnv``'s and the ratio. Returns the rows (the single
+    noise setting and size the native environment's steps/s (with ``copy`` True and False)
+    and, up to ``sync_max`` sub-environments, ``SyncVectorEnv``'s and the ratio of the
+    native (copy=True, as ``SyncVectorEnv``'s default) to it. Returns the rows (the single
     environment's with ``num_envs`` None)."""
     import torch
 
@@ -99,14 +104,17 @@ def run_env_bench(sizes=(1, 64, 1024, 4096), sync_max: int = 1024, seconds: floa
         single, _ = single_steps_per_second(noise, seconds, **env_kw)
         rows.append({"noise": noise, "num_envs": None, "single": single})
         out(f"{'on' if noise else 'off':<7}{single:>15,.0f}")
-    out(f"{'noise':<7}{'B':>6}{'sync steps/s':>15}{'native steps/s':>17}{'native/sync':>13}")
+    out(f"{'noise':<7}{'B':>6}{'sync steps/s':>15}{'native steps/s':>17}{'native/sync':>13}"
+        f"{'native copy=False':>19}")
     for noise in noises:
         for B in sizes:
             native, _ = env_steps_per_second("native", B, noise, seconds, **env_kw)
+            shared, _ = env_steps_per_second("native", B, noise, seconds, copy=False, **env_kw)
             sync = env_steps_per_second("sync", B, noise, seconds, **env_kw)[0] \
                 if B <= sync_max else None
-            rows.append({"noise": noise, "num_envs": B, "sync": sync, "native": native})
+            rows.append({"noise": noise, "num_envs": B, "sync": sync, "native": native,
+                         "native_no_copy": shared})
             s = f"{sync:>15,.0f}" if sync else f"{'-':>15}"
             r = f"{native / sync:>12.1f}x" if sync else f"{'-':>13}"
-            out(f"{'on' if noise else 'off':<7}{B:>6}{s}{native:>17,.0f}{r}")
+            out(f"{'on' if noise else 'off':<7}{B:>6}{s}{native:>17,.0f}{r}{shared:>19,.0f}")
     return rows

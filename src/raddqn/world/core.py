@@ -220,9 +220,16 @@ class GridBatch:
         """Reward the moves would earn, without moving (the restricted explorations' test)."""
         return self.reward_table.gather(1, self.target(actions)[:, None])[:, 0]
 
-    def observe(self, noise: torch.Tensor | None = None) -> torch.Tensor:
-        """``(R, obs_dim)`` observation of the current state, plus ``noise`` if given."""
-        obs = self.base_obs.clone() if noise is None else self.base_obs + noise
+    def observe(self, noise: torch.Tensor | None = None,
+                out: torch.Tensor | None = None) -> torch.Tensor:
+        """``(R, obs_dim)`` observation of the current state, plus ``noise`` if given: a new
+        tensor, or written into ``out`` (an ``(R, obs_dim)`` tensor of the batch's dtype) and
+        that returned."""
+        if out is None:
+            obs = self.base_obs.clone() if noise is None else self.base_obs + noise
+        else:
+            obs = out.copy_(self.base_obs) if noise is None else torch.add(self.base_obs, noise,
+                                                                           out=out)
         obs = obs.index_put_((self._rows, self.pos), self._one, accumulate=True)
         if self.observation == "planes":  # the visited plane, after the agent's
             at = PLANES.index("visited") * self.C

@@ -42,10 +42,16 @@ class RadGridVectorEnv(VectorEnv):
 
     The arguments are :class:`raddqn.world.env.RadGridEnv`'s (``case``, ``floor``, ``family``
     and ``split``, ``observation``, ``reward_mode``, ``n``, ``gamma_const``, ``noise``,
-    ``max_moves``, ``cases_path``, ``render_mode``) plus ``num_envs``. With ``family=`` each
+    ``max_moves``, ``cases_path``, ``render_mode``) plus ``num_envs`` and ``copy``. With
+    ``family=`` each
     sub-environment draws its own floor of the split at each of its resets (from its own
     generator, as a single environment does); the floors of a family share one grid size, so
     one core holds them all.
+
+    ``copy`` (default True), as ``SyncVectorEnv``'s: with True ``reset`` and ``step`` return a
+    new observation array each call; with False always the same one, overwritten by the next
+    call (no (B, D) array is allocated per step: at large B x D the new array's fresh pages
+    cost more than the step's work: docs/benchmark.md).
 
     - ``metadata["autoreset_mode"]`` is ``AutoresetMode.NEXT_STEP``: the step after a
       sub-environment's episode ends resets it (its action is ignored; reward 0, neither
@@ -64,14 +70,17 @@ class RadGridVectorEnv(VectorEnv):
     metadata = {"render_modes": ["ansi"], "render_fps": 4,
                 "autoreset_mode": AutoresetMode.NEXT_STEP}
 
-    def __init__(self, num_envs: int = 1, **kwargs):
-        """``num_envs`` lanes; ``kwargs``: :class:`~raddqn.world.env.RadGridEnv`'s arguments
+    def __init__(self, num_envs: int = 1, copy: bool = True, **kwargs):
+        """``num_envs`` lanes; ``copy``: a new observation array each call (True) or one
+        overwritten (False); ``kwargs``: :class:`~raddqn.world.env.RadGridEnv`'s arguments
         (``case``, ``floor``, ``family``, ``split``, ``observation``, ``reward_mode``, ``n``,
         ``gamma_const``, ``noise``, ``max_moves``, ``cases_path``, ``render_mode``), checked
         by it."""
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) \
                 or num_envs < 1:
             raise ValueError(f"RadGrid-v0: num_envs={num_envs!r}: expected a positive integer")
+        if not isinstance(copy, bool):
+            raise ValueError(f"RadGrid-v0: copy={copy!r}: expected True or False")
         # one single environment checks the arguments, builds the floor (or the family's
         # first) and keeps the family's floors cache; the lanes copy its tables
         self._single = s = RadGridEnv(**kwargs)
@@ -97,8 +106,14 @@ class RadGridVectorEnv(VectorEnv):
         self._noise_high = np.full(B, 1.0 / s.case.grid_size)
         self._floor_info_arrays()
         self._rngs: list[np.random.Generator | None] = [None] * B
-        self._obs = np.zeros((B, self.obs_dim), dtype=np.float32)
+        self.copy = copy
+        # copy=False: the one observation array handed out, and the tensor over its memory
+        self._out = None if copy else torch.zeros(B, self.obs_dim)
+        self._obs = np.zeros((B, self.obs_dim), dtype=np.float32) if copy else \
+            self._out.numpy()
+        # the noise's buffers, reused each step
         self._noise64 = np.zeros((B, self.obs_dim)) if self.noise else None
+        self._noise32 = np.zeros((B, self.obs_dim), dtype=np.float32) if self.noise else None
         self._autoreset = np.zeros(B, dtype=bool)
         self._started = False
 
@@ -273,7 +288,10 @@ class RadGridVectorEnv(VectorEnv):
         self._autoreset[which] = False
         self._started = True
         obs = self.core.observe().numpy()
-        self._obs = obs if which.all() else np.where(which[:, None], obs, self._obs)
+        if not self.copy:
+            self._obs[which] = obs[which]
+        else:
+            self._obs = obs if which.all() else np.where(which[:, None], obs, self._obs)
         zeros = np.zeros(B)
         info = self._infos(which, zeros, np.zeros(B, dtype=bool), np.zeros(B, dtype=np.int64))
         return self._obs, info
@@ -315,9 +333,15 @@ class RadGridVectorEnv(VectorEnv):
                 (rngs[i] or self._rng(i)).random(out=buf[i])
             if any_again:
                 buf[again] = 0.0
-            noise = torch.from_numpy((buf * self._noise_high[:, None]).astype(np.float32))
-        # a fresh array each step, handed out as it is (never written to afterwards)
-        self._obs = obs = core.observe(noise).numpy()
+            np.multiply(buf, self._noise_high[:, None], out=buf)
+            np.copyto(self._noise32, buf, casting="same_kind")  # astype(float32)'s rounding
+            noise = torch.from_numpy(self._noise32)
+        if self.copy:
+            # a fresh array each step, handed out as it is (never written to afterwards)
+            self._obs = obs = core.observe(noise).numpy()
+        else:
+            core.observe(noise, out=self._out)
+            obs = self._obs
         term = won.copy()
         trunc = fail != 0
         self._autoreset = term | trunc
