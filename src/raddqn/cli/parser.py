@@ -552,8 +552,9 @@ def add_bench_command(sub) -> None:
     add_cases_flag(p)
     e = p.add_argument_group(
         "environment speed (--env)",
-        "instead of training: steps/s of SyncVectorEnv over RadGrid-v0 and of the native "
-        "vector environment side by side, with and without the noise (raddqn.cli.env_speed)")
+        "instead of training: steps/s of the single RadGrid-v0, then of SyncVectorEnv over it "
+        "and of the native vector environment side by side, with and without the noise "
+        "(raddqn.cli.env_speed)")
     e.add_argument("--env", action="store_true",
                    help="measure the environments instead of the training")
     e.add_argument("--env-sizes", type=positive_int, nargs="+", default=[1, 64, 1024, 4096],

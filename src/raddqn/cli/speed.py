@@ -10,8 +10,9 @@ fresh batch ticks as often as its longest run moves), and the matrix-multiply wo
 measured in the same process.
 
 ``--sizes`` measures the trainer on floors of several sizes instead
-(:mod:`raddqn.cli.trainer_sizes`). ``--env`` measures the environments instead (:mod:`raddqn.cli.env_speed`): steps per second of
-``SyncVectorEnv`` over ``RadGrid-v0`` and of the native vector environment, side by side.
+(:mod:`raddqn.cli.trainer_sizes`). ``--env`` measures the environments instead
+(:mod:`raddqn.cli.env_speed`): steps per second of the single ``RadGrid-v0``, then of
+``SyncVectorEnv`` over it and of the native vector environment, side by side.
 
 ``--step`` picks the training step (:mod:`raddqn.agent.fused`); ``--compare`` trains each benchmark
 with the reference and the fused step alternately (``--repeat`` pairs, on the same work) and

@@ -42,10 +42,16 @@ class RadGridVectorEnv(VectorEnv):
 
     The arguments are :class:`raddqn.world.env.RadGridEnv`'s (``case``, ``floor``, ``family``
     and ``split``, ``observation``, ``reward_mode``, ``n``, ``gamma_const``, ``noise``,
-    ``max_moves``, ``cases_path``, ``render_mode``) plus ``num_envs``. With ``family=`` each
+    ``max_moves``, ``cases_path``, ``render_mode``) plus ``num_envs`` and ``copy``. With
+    ``family=`` each
     sub-environment draws its own floor of the split at each of its resets (from its own
     generator, as a single environment does); the floors of a family share one grid size, so
     one core holds them all.
+
+    ``copy`` (default True), as ``SyncVectorEnv``'s: with True ``reset`` and ``step`` return a
+    new observation array each call; with False always the same one, overwritten by the next
+    call (no (B, D) array is allocated per step: at large B x D the new array's fresh pages
+    cost more than the step's work: docs/benchmark.md).
 
     - ``metadata["autoreset_mode"]`` is ``AutoresetMode.NEXT_STEP``: the step after a
       sub-environment's episode ends resets it (its action is ignored; reward 0, neither
@@ -64,14 +70,17 @@ class RadGridVectorEnv(VectorEnv):
     metadata = {"render_modes": ["ansi"], "render_fps": 4,
                 "autoreset_mode": AutoresetMode.NEXT_STEP}
 
-    def __init__(self, num_envs: int = 1, **kwargs):
-        """``num_envs`` lanes; ``kwargs``: :class:`~raddqn.world.env.RadGridEnv`'s arguments
+    def __init__(self, num_envs: int = 1, copy: bool = True, **kwargs):
+        """``num_envs`` lanes; ``copy``: a new observation array each call (True) or one
+        overwritten (False); ``kwargs``: :class:`~raddqn.world.env.RadGridEnv`'s arguments
         (``case``, ``floor``, ``family``, ``split``, ``observation``, ``reward_mode``, ``n``,
         ``gamma_const``, ``noise``, ``max_moves``, ``cases_path``, ``render_mode``), checked
         by it."""
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) \
                 or num_envs < 1:
             raise ValueError(f"RadGrid-v0: num_envs={num_envs!r}: expected a positive integer")
+        if not isinstance(copy, bool):
+            raise ValueError(f"RadGrid-v0: copy={copy!r}: expected True or False")
         # one single environment checks the arguments, builds the floor (or the family's
         # first) and keeps the family's floors cache; the lanes copy its tables
         self._single = s = RadGridEnv(**kwargs)
@@ -95,10 +104,16 @@ class RadGridVectorEnv(VectorEnv):
         self.floor_seed = np.full(B, -1 if s.family is None else s.floor_seed, dtype=np.int64)
         self._width = np.full(B, s.case.grid_size, dtype=np.int64)
         self._noise_high = np.full(B, 1.0 / s.case.grid_size)
-        self._floors_changed()
+        self._floor_info_arrays()
         self._rngs: list[np.random.Generator | None] = [None] * B
-        self._obs = np.zeros((B, self.obs_dim), dtype=np.float32)
+        self.copy = copy
+        # copy=False: the one observation array handed out, and the tensor over its memory
+        self._out = None if copy else torch.zeros(B, self.obs_dim)
+        self._obs = np.zeros((B, self.obs_dim), dtype=np.float32) if copy else \
+            self._out.numpy()
+        # the noise's buffers, reused each step
         self._noise64 = np.zeros((B, self.obs_dim)) if self.noise else None
+        self._noise32 = np.zeros((B, self.obs_dim), dtype=np.float32) if self.noise else None
         self._autoreset = np.zeros(B, dtype=bool)
         self._started = False
 
@@ -123,6 +138,7 @@ class RadGridVectorEnv(VectorEnv):
         if floor_seed is not None and floor_seed not in s._seed_set:
             raise ValueError(f"RadGrid-v0: options floor_seed={floor_seed!r} is not a seed "
                              f"of {self.family}'s {self.split} split")
+        moved, tables = [], []
         for i in lanes:
             k = floor_seed
             if k is None:
@@ -130,26 +146,57 @@ class RadGridVectorEnv(VectorEnv):
             k = int(k)
             if k == self.floor_seed[i]:
                 continue
-            built = self._floors.pop(k, None)
-            if built is None:  # generated and built once, then kept (shared by the lanes)
-                case, core, info = s._build(draw_floor(s.fam, k)[1])
-                built = case, [getattr(core, name)[0] for name in _FLOOR_TABLES], info
-                if len(self._floors) >= VECTOR_FLOOR_CACHE:
-                    self._floors.pop(next(iter(self._floors)))
-            self._floors[k] = built
-            case, tables, info = built
-            for name, table in zip(_FLOOR_TABLES, tables, strict=True):
-                getattr(self.core, name)[i] = table
+            case, lane_tables, info = self._floor(k)
+            moved.append(int(i))
+            tables.append(lane_tables)
             self.core.cases[i] = case
             self._floor_info[i] = dict(info)
+            # the floor info's arrays, lane i's entries (a family's floor info has the same
+            # types on every floor, floor_info's str, int and str, so their dtypes stay)
+            for key, arr in self._floor_arrays.items():
+                arr[i] = info[key]
             self._width[i] = case.grid_size
             self._noise_high[i] = 1.0 / case.grid_size
             self.floor_seed[i] = k
-            self._floor_dirty = True
+        if moved:  # one copy per table for all the lanes that changed floor
+            idx = torch.tensor(moved)
+            for j, name in enumerate(_FLOOR_TABLES):
+                getattr(self.core, name)[idx] = torch.stack([t[j] for t in tables])
 
-    def _floors_changed(self) -> None:
+    def _floor(self, k: int) -> tuple:
+        """Floor k of the family: ``(case, tables, info)``, generated and built once, then kept
+        (shared by the lanes; the least recently drawn dropped first)."""
+        built = self._floors.pop(k, None)
+        if built is None:
+            s = self._single
+            case, core, info = s._build(draw_floor(s.fam, k)[1])
+            built = case, [getattr(core, name)[0] for name in _FLOOR_TABLES], info
+            if len(self._floors) >= VECTOR_FLOOR_CACHE:
+                self._floors.pop(next(iter(self._floors)))
+        self._floors[k] = built
+        return built
+
+    def build_floors(self, seeds=None) -> int:
+        """Family: generate and build the floors ``seeds`` (default: the split's, as many as
+        the environment keeps, ``VECTOR_FLOOR_CACHE``) now rather than at the resets that
+        first draw them. Returns how many were built (0 without a family)."""
+        if self.family is None:
+            return 0
+        s = self._single
+        seeds = self.floor_seeds[:VECTOR_FLOOR_CACHE] if seeds is None else list(seeds)
+        bad = [k for k in seeds if k not in s._seed_set]
+        if bad:
+            raise ValueError(f"RadGrid-v0: floor seeds {bad[:3]} are not seeds of "
+                             f"{self.family}'s {self.split} split")
+        new = [k for k in dict.fromkeys(int(k) for k in seeds) if k not in self._floors]
+        for k in new:
+            self._floor(k)
+        return len(new)
+
+    def _floor_info_arrays(self) -> None:
         """The ``floor`` info's arrays over all lanes (``SyncVectorEnv``'s dtypes: from the
-        first lane's value, an object array for None and strings)."""
+        first lane's value, an object array for None and strings); a lane's floor change
+        writes its entries."""
         self._floor_arrays = {}
         for key in self._floor_info[0]:
             vals = [f[key] for f in self._floor_info]
@@ -160,15 +207,12 @@ class RadGridVectorEnv(VectorEnv):
                 arr = np.empty(self.num_envs, dtype=object)
                 arr[:] = vals
             self._floor_arrays[key] = arr
-        self._floor_dirty = False
 
     # -- infos ------------------------------------------------------------------------------
     def _infos(self, present: np.ndarray, exposure, won, fail, acted=None, action=None,
                invalid=None) -> dict:
         """The infos ``SyncVectorEnv`` gathers from the lanes ``present`` (reset or stepped);
         ``action`` and ``invalid_action`` from the lanes ``acted``."""
-        if self._floor_dirty:
-            self._floors_changed()
         all_there = bool(present.all())
         core = self.core
         pos = core.pos.numpy()
@@ -244,7 +288,10 @@ class RadGridVectorEnv(VectorEnv):
         self._autoreset[which] = False
         self._started = True
         obs = self.core.observe().numpy()
-        self._obs = obs if which.all() else np.where(which[:, None], obs, self._obs)
+        if not self.copy:
+            self._obs[which] = obs[which]
+        else:
+            self._obs = obs if which.all() else np.where(which[:, None], obs, self._obs)
         zeros = np.zeros(B)
         info = self._infos(which, zeros, np.zeros(B, dtype=bool), np.zeros(B, dtype=np.int64))
         return self._obs, info
@@ -286,9 +333,15 @@ class RadGridVectorEnv(VectorEnv):
                 (rngs[i] or self._rng(i)).random(out=buf[i])
             if any_again:
                 buf[again] = 0.0
-            noise = torch.from_numpy((buf * self._noise_high[:, None]).astype(np.float32))
-        # a fresh array each step, handed out as it is (never written to afterwards)
-        self._obs = obs = core.observe(noise).numpy()
+            np.multiply(buf, self._noise_high[:, None], out=buf)
+            np.copyto(self._noise32, buf, casting="same_kind")  # astype(float32)'s rounding
+            noise = torch.from_numpy(self._noise32)
+        if self.copy:
+            # a fresh array each step, handed out as it is (never written to afterwards)
+            self._obs = obs = core.observe(noise).numpy()
+        else:
+            core.observe(noise, out=self._out)
+            obs = self._obs
         term = won.copy()
         trunc = fail != 0
         self._autoreset = term | trunc
