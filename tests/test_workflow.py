@@ -166,7 +166,7 @@ def test_the_package_fills_the_study_defaults(wf):
     cmds = [ln.split("Shell command: ", 1)[-1] for ln in p.stdout.splitlines()
             if "raddqn " in ln]
     train = [c for c in cmds if "train-batch" in c]
-    assert len(train) == 2 and all("--episodes 5000" in c for c in train)
+    assert len(train) == 12 and all("--episodes 5000" in c for c in train)  # 2 cases x 6
     assert all(f"seed{s}" in train[0] for s in (3007, 2111, 2010, 412, 1802))
     assert ["--set slowness='1.0'" in c for c in train] == ["case5/" in c for c in train]
     gt = [c for c in cmds if c.startswith("raddqn ground-truth")]
