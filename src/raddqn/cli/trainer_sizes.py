@@ -88,7 +88,8 @@ def measure_sizes(sizes, episodes=None, runs=(1, 30), steps=("reference", "fused
             if profile and count == max(runs):
                 if "fused" in steps:  # the compiled step's own phase clock
                     print_profile(f"N={n}, {count} runs", specs, h, "cpu", None, "fused")
-                _print([], header=True)
+                if n != sizes[-1]:
+                    _print([], header=True)
     torch.set_num_threads(many)
     return pd.DataFrame(rows, columns=list(COLUMNS))
 

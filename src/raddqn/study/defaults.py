@@ -95,9 +95,10 @@ SCALING_LIMIT_S = 60.0
 #: ``raddqn bench --sizes`` (raddqn.study.trainer_speed): the floor benched at each side N, the
 #: first test floor of this family (config/floors.yaml)
 BENCH_SIZE_FAMILIES = {10: "paper-10", 16: "rooms-16", 24: "maze-24", 40: "hall-40"}
-#: and the episodes per run at each side: a few hundred moves per run past the minibatch's
-#: warm-up, each row well under two minutes on a 2-core CPU
-BENCH_SIZE_EPISODES = {10: 100, 16: 40, 24: 12, 40: 3}
+#: and the episodes per run at each side: a lone run at least a few hundred moves past the
+#: minibatch's warm-up (its first 30 moves do not learn), each row at most about two minutes on
+#: a 2-core CPU
+BENCH_SIZE_EPISODES = {10: 100, 16: 40, 24: 30, 40: 8}
 
 
 def extra_seeds(count: int, seeds=RELEASE_SEEDS) -> list[int]:

@@ -111,9 +111,11 @@ def speed_figure(table: pd.DataFrame):
         a.set_xlabel("floor side N (inputs (K + 2) N²)")
         a.grid(True, which="both", lw=0.3, alpha=0.5)
     ax.set_yscale("log")
+    # room below the slowest rate for the legend (lower left), so it hides no point
+    ax.set_ylim(float(m["moves_s"].min()) / 15, None)
     ax.set_ylabel("run-moves per second (training)")
     ax.set_title("Training speed against the floor's size")
-    ax.legend(fontsize=7, loc="lower left")
+    ax.legend(fontsize=7, loc="lower left", ncol=2)
     bx.set_ylim(0, max(100.0, float(np.nanmax(100 * m["of_peak"])) + 5))
     bx.set_ylabel("matrix products, % of the fp32 GEMM peak")
     bx.set_title("Share of the peak measured in the same process")
