@@ -228,8 +228,9 @@ def test_killed_workflow_resumes_to_identical_numbers(wf):
     a = (wf / "results/a" / run / "episodes.csv").read_text()
     b = (wf / "results/b" / run / "episodes.csv").read_text()
     assert a == b
-    log = (wf / "results/b/logs/train/case1.log")
+    log = (wf / "results/b/logs/train/case1/restricted-vanilla.log")  # a job per variant
     assert log.exists()
+    assert (wf / "results/b/benchmarks/train/case1/restricted-vanilla.tsv").exists()
 
 
 @pytest.mark.workflow
