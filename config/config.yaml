@@ -50,6 +50,9 @@ threads: 1            # torch threads per training job; --cores 2 then runs two 
 
 # Figures: where they go.
 figures_dir: paper_figures
+# The leaderboard's own configuration (agents, protocols, budgets, seeds; docs/leaderboard.md):
+# `snakemake --cores 2 leaderboard` writes under RESULTS/leaderboard/
+leaderboard: config/leaderboard/leaderboard.yaml
 
 # The published bundle (profiles/published sets paper_figures/data): when set, the figures,
 # both Table II tables, the paper comparison and the report read the study's committed results

@@ -14,3 +14,4 @@ dnc:
   min_win_rate: 0.5
 reference: config/reference/quick.csv
 figures_dir: results/quick/figures
+leaderboard: config/leaderboard/quick.yaml

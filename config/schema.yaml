@@ -6,7 +6,7 @@ required: [cases_file, results, cases, explorations, syncs, seeds, episodes, gro
            threads, checkpoint_every, window, table2_cases, dnc, intervals, stability,
            extra_seeds, reference,
            paper_tolerance, figures_dir, figure_variant, published, reference_exact,
-           reference_paired, check_mode]
+           reference_paired, check_mode, leaderboard]
 properties:
   cases_file: {type: string, minLength: 1, description: the scenario catalogue}
   results: {type: string, minLength: 1, description: root of the workflow's outputs}
@@ -88,6 +88,7 @@ properties:
   reference_paired: {type: string}
   check_mode: {enum: [auto, exact, statistical]}
   figures_dir: {type: string, minLength: 1}
+  leaderboard: {type: string, minLength: 1, description: the leaderboard's configuration file}
   published:
     type: [string, "null"]
     minLength: 1

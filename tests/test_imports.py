@@ -20,7 +20,7 @@ import pytest
 PKG = Path(__file__).resolve().parents[1] / "src" / "raddqn"
 #: the layers, lowest first: the package's own modules (its data files, atomic writes), the
 #: world, the agent, the study, the planner in real units, the command line
-LAYERS = ("", "world", "agent", "study", "planner", "cli")
+LAYERS = ("", "world", "agent", "study", "leaderboard", "planner", "cli")
 BASE = ("data", "files")  #: the base layer's modules beside the package's __init__
 #: the module that imports the commands' implementations by name, and where they are named
 DISPATCHER, TABLE = "cli.main", "cli.parser"

@@ -99,6 +99,10 @@ COMMANDS = {
     "floors ground-truths": "floor_truths:cmd_ground_truths",
     "scaling measure": "scaling:cmd_measure",
     "scaling figure": "scaling:cmd_figure",
+    "leaderboard references": "leaderboard:cmd_references",
+    "leaderboard run": "leaderboard:cmd_run",
+    "leaderboard report": "leaderboard:cmd_report",
+    "leaderboard agents": "leaderboard:cmd_agents",
 }
 
 
@@ -228,6 +232,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_bench_command(sub)
     add_floors_command(sub)
     add_scaling_command(sub)
+    add_leaderboard_command(sub)
     return top
 
 
@@ -732,3 +737,51 @@ def add_scaling_command(sub) -> None:
     p.add_argument("--out", required=True, metavar="PNG")
     p.add_argument("--data", metavar="CSV.GZ", default=None, help="its source data")
     p.set_defaults(command_path="scaling figure")
+
+
+# leaderboard ------------------------------------------------------------------------------
+def add_leaderboard_command(sub) -> None:
+    """``raddqn leaderboard {agents, references, run, report}``."""
+    top = sub.add_parser(
+        "leaderboard", help="RadDQN's variants, maintained baselines and oracles on the same "
+        "floors: agents, references, run, report",
+        description="The leaderboard (docs/leaderboard.md): every agent of a configuration "
+        "(config/leaderboard/leaderboard.yaml) trained with the same budget of environment "
+        "steps and scored against the certified optimum of each floor. The workflow runs "
+        "these commands: `snakemake --cores 2 leaderboard`.")
+    lsub = top.add_subparsers(dest="leaderboard_command", metavar="COMMAND", required=True,
+                              parser_class=type(top))
+
+    def config_flag(p):
+        p.add_argument("--config", default="config/leaderboard/leaderboard.yaml",
+                       metavar="YAML", help="the leaderboard's configuration (default "
+                       "%(default)s)")
+
+    p = lsub.add_parser("agents", help="list the agents that can be named (built in and "
+                        "installed entry points)")
+    p.set_defaults(command_path="leaderboard agents")
+    p = lsub.add_parser("references", help="a split's floors' references: the optimum, the "
+                        "Dijkstra path, the random policy's expected return")
+    config_flag(p)
+    p.add_argument("--protocol", required=True, help="single-floor or generalise")
+    p.add_argument("--split", required=True, help="a split of that protocol")
+    p.add_argument("--out", required=True, metavar="JSON")
+    p.set_defaults(command_path="leaderboard references")
+    p = lsub.add_parser("run", help="train and score one agent on one split, every seed")
+    config_flag(p)
+    p.add_argument("--agent", required=True, help="an agent of the configuration")
+    p.add_argument("--protocol", required=True, help="single-floor or generalise")
+    p.add_argument("--split", required=True, help="a split of that protocol")
+    p.add_argument("--references", required=True, metavar="JSON",
+                   help="the split's references (raddqn leaderboard references)")
+    p.add_argument("--out", required=True, metavar="DIR",
+                   help="the runs' directories and scores.csv (a run already there is kept)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(command_path="leaderboard run")
+    p = lsub.add_parser("report", help="the leaderboard from the runs' scores: scores.csv, "
+                        "aggregates.csv, the verdicts, the figures and leaderboard.md")
+    config_flag(p)
+    p.add_argument("--scores", nargs="+", required=True, metavar="CSV",
+                   help="the runs' scores.csv files")
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.set_defaults(command_path="leaderboard report")

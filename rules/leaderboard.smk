@@ -1,0 +1,102 @@
+# The leaderboard (docs/leaderboard.md): every agent of the leaderboard's configuration
+# (config key `leaderboard`, default config/leaderboard/leaderboard.yaml) trained on every split
+# of both protocols with the same budget, scored against each floor's references, and the
+# report over them. Not part of `all`:
+#
+#   snakemake --cores 2 leaderboard                        results/leaderboard/leaderboard.md
+#   snakemake --cores 2 --profile profiles/quick leaderboard      a small one, in minutes
+#
+# Jobs: one per split for its references (the optimum, Dijkstra, the random policy's expected
+# return), one per (agent, protocol, split) for its runs (every seed; a RadDQN variant's runs
+# train in one batch), one for the report.
+
+try:
+    from raddqn.leaderboard.config import LeaderboardConfigError, load_board
+except ImportError as e:
+    sys.exit(f"config error: the leaderboard needs the raddqn package importable ({e})")
+
+LB_FILE = config["leaderboard"]
+try:
+    BOARD = load_board(LB_FILE, check_agents=False)
+except LeaderboardConfigError as e:
+    _config_error("leaderboard", "; ".join(e.problems))
+LB = f"{ROOT}/leaderboard"
+LB_CELLS = [(p, s) for p in BOARD.protocols for s in BOARD.protocols[p].splits]
+LB_SCORES = [f"{LB}/runs/{p}/{s}/{a}/scores.csv" for p, s in LB_CELLS for a in BOARD.agents]
+LB_OUTPUTS = [f"{LB}/{name}" for name in ("leaderboard.md", "scores.csv", "aggregates.csv",
+                                          "verdicts.csv")]
+
+
+wildcard_constraints:
+    protocol="single-floor|generalise",
+    lb_split="[A-Za-z0-9_.-]+",
+    agent="[a-z0-9][a-z0-9_.-]*",
+
+
+rule lb_references:
+    output:
+        f"{LB}/references/{{protocol}}/{{lb_split}}.json",
+    log:
+        f"{LB}/logs/references/{{protocol}}/{{lb_split}}.log",
+    benchmark:
+        f"{LB}/benchmarks/references/{{protocol}}/{{lb_split}}.tsv"
+    threads: 1
+    resources:
+        cpus=1,
+        mem_mb=4000,
+        runtime=30,
+    conda:
+        "../envs/raddqn.yaml"
+    params:
+        config=LB_FILE,
+    shell:
+        "raddqn leaderboard references --config {params.config} --protocol {wildcards.protocol} "
+        "--split {wildcards.lb_split} --out {output} > {log} 2>&1"
+
+
+rule lb_run:
+    input:
+        refs=f"{LB}/references/{{protocol}}/{{lb_split}}.json",
+    output:
+        f"{LB}/runs/{{protocol}}/{{lb_split}}/{{agent}}/scores.csv",
+    log:
+        f"{LB}/logs/runs/{{protocol}}/{{lb_split}}/{{agent}}.log",
+    benchmark:
+        f"{LB}/benchmarks/runs/{{protocol}}/{{lb_split}}/{{agent}}.tsv"
+    threads: 1
+    resources:
+        cpus=1,
+        mem_mb=4000,
+        runtime=120,
+    conda:
+        "../envs/raddqn.yaml"
+    params:
+        config=LB_FILE,
+        out=lambda w: f"{LB}/runs/{w.protocol}/{w.lb_split}/{w.agent}",
+    shell:
+        "OMP_NUM_THREADS=1 raddqn leaderboard run --config {params.config} --agent {wildcards.agent} "
+        "--protocol {wildcards.protocol} --split {wildcards.lb_split} --references {input.refs} "
+        "--out {params.out} --quiet > {log} 2>&1"
+
+
+rule leaderboard:
+    input:
+        LB_SCORES,
+    output:
+        LB_OUTPUTS,
+    log:
+        f"{LB}/logs/report.log",
+    benchmark:
+        f"{LB}/benchmarks/report.tsv"
+    threads: 1
+    resources:
+        cpus=1,
+        mem_mb=4000,
+        runtime=20,
+    conda:
+        "../envs/raddqn.yaml"
+    params:
+        config=LB_FILE,
+    shell:
+        "raddqn leaderboard report --config {params.config} --scores {input} --out {LB} "
+        "> {log} 2>&1"
