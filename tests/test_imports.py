@@ -20,7 +20,7 @@ import pytest
 PKG = Path(__file__).resolve().parents[1] / "src" / "raddqn"
 #: the layers, lowest first: the package's own modules (its data files, atomic writes), the
 #: world, the agent, the study, the planner in real units, the command line
-LAYERS = ("", "world", "agent", "study", "planner", "cli")
+LAYERS = ("", "world", "agent", "study", "leaderboard", "planner", "cli")
 BASE = ("data", "files")  #: the base layer's modules beside the package's __init__
 #: the module that imports the commands' implementations by name, and where they are named
 DISPATCHER, TABLE = "cli.main", "cli.parser"
@@ -175,7 +175,7 @@ def test_the_layer_rule_flags_an_upward_import():
     assert _upward({"world.env": {"agent.hyper"}, "agent.train": {"world.core"}}) == [
         "world.env imports agent.hyper"]
     assert _upward({"cli.main": {"study.tables", "data"}, "data": set()}) == []
-    assert _layer("data") == 0 and _layer("world") == 1 and _layer("cli.speed") == 5
+    assert _layer("data") == 0 and _layer("world") == 1 and _layer("cli.speed") == 6
 
 
 def test_the_walk_resolves_relative_and_absolute_imports():

@@ -1,0 +1,1 @@
+"""The leaderboard: agents, protocols, scores and their statistics (docs/leaderboard.md)."""
