@@ -175,7 +175,7 @@ def test_the_layer_rule_flags_an_upward_import():
     assert _upward({"world.env": {"agent.hyper"}, "agent.train": {"world.core"}}) == [
         "world.env imports agent.hyper"]
     assert _upward({"cli.main": {"study.tables", "data"}, "data": set()}) == []
-    assert _layer("data") == 0 and _layer("world") == 1 and _layer("cli.speed") == 5
+    assert _layer("data") == 0 and _layer("world") == 1 and _layer("cli.speed") == 6
 
 
 def test_the_walk_resolves_relative_and_absolute_imports():
