@@ -26,8 +26,12 @@ dependencies:
   - scipy>=1.11
   - pyyaml>=6.0
   - tqdm>=4.66
+  - pillow>=10
+  - stable-baselines3>=2.3
   - pytest>=8
   - ruff>=0.5
   - pip:
       - frechetdist==0.6
+      - sb3-contrib>=2.3
+      - rliable>=1.2
       - -e ..

@@ -24,6 +24,8 @@ LAYERS = ("", "world", "agent", "study", "leaderboard", "planner", "cli")
 BASE = ("data", "files")  #: the base layer's modules beside the package's __init__
 #: the module that imports the commands' implementations by name, and where they are named
 DISPATCHER, TABLE = "cli.main", "cli.parser"
+#: the module that imports a user's agent by the name the leaderboard's configuration gives
+USER_CODE = "leaderboard.agents"
 #: libraries that take a good part of a second (or more) to import
 HEAVY = ("torch", "pandas", "scipy", "networkx", "matplotlib", "seaborn", "tqdm")
 
@@ -220,10 +222,13 @@ def _imports_by_name(path: Path) -> int:
 
 def test_only_the_dispatcher_imports_by_name():
     """An import by name would hide an import from the graph: only cli.main makes one, of the
-    modules of the commands' table (counted in the graph as its imports)."""
+    modules of the commands' table (counted in the graph as its imports), and the leaderboard's
+    one of a user's agent (user code the configuration names, never a module of the
+    package)."""
     users = sorted(n for n, p in MODULES.items() if _imports_by_name(p))
-    assert users == [DISPATCHER], users
+    assert users == sorted([DISPATCHER, USER_CODE]), users
     assert _imports_by_name(MODULES[DISPATCHER]) == 1
+    assert _imports_by_name(MODULES[USER_CODE]) == 1
 
 
 def test_the_commands_table_names_functions_of_the_command_line():

@@ -15,15 +15,8 @@ import torch
 
 import raddqn  # noqa: F401
 from raddqn.cli.main import main
-from raddqn.leaderboard.agents import (
-    BUILTIN,
-    RADDQN_AGENTS,
-    AgentError,
-    Task,
-    agent_names,
-    make_agent,
-    resolve_factory,
-)
+from raddqn.leaderboard.agents import BUILTIN_NAMES, RADDQN_AGENTS, AgentError, Task
+from raddqn.leaderboard.registry import BUILTIN, agent_names, make_agent, resolve_factory
 from raddqn.leaderboard.config import LeaderboardConfigError, load_board
 from raddqn.leaderboard.jobs import SCORE_COLUMNS, agent_job, reference_job
 from raddqn.leaderboard.references import floor_reference, path_score, random_return
@@ -46,7 +39,7 @@ def _task(case_id="case2", observation="sources"):
 # -- agents ------------------------------------------------------------------------------------
 
 def test_the_named_agents_are_built_in_and_each_has_the_interface():
-    assert set(NAMES) <= set(BUILTIN)
+    assert set(NAMES) <= set(BUILTIN) and tuple(BUILTIN) == BUILTIN_NAMES
     assert len(RADDQN_AGENTS) == 6 and all(n.startswith("raddqn-") for n in RADDQN_AGENTS)
     assert {s for _, s in RADDQN_AGENTS.values()} == {"vanilla", "improvised"}
     for name in BUILTIN:
@@ -304,3 +297,43 @@ def test_the_run_command_refuses_bad_input_in_one_line_and_writes_nothing(
     err = capsys.readouterr().err
     assert words in err and err.count("\n") == 1
     assert not (tmp_path / "out").exists()
+
+
+def test_the_plugged_in_agent_gets_its_row_in_the_leaderboard_and_the_report_is_repeatable(
+        tmp_path):
+    from raddqn.leaderboard.report import write_report
+
+    board = load_board(_board(tmp_path))
+    refs = reference_job(board, "single-floor", "paper", tmp_path / "refs.json")
+    paths = []
+    for a in board.agents:
+        agent_job(board, a, "single-floor", "paper", tmp_path / a, refs)
+        paths.append(tmp_path / a / "scores.csv")
+    out = write_report(board, paths, tmp_path / "report")
+    agg = pd.read_csv(tmp_path / "report" / "aggregates.csv")
+    assert set(agg["agent"]) == {"lowest-index", "oracle", "random"}
+    assert {"iqm", "iqm_lo", "iqm_hi"} <= set(agg.columns)
+    oracle = agg[agg["agent"] == "oracle"].iloc[0]
+    assert oracle["iqm"] == 1.0 and oracle["success_rate"] == 1.0
+    md = (tmp_path / "report" / "leaderboard.md").read_text()
+    assert "| lowest-index |" in md and "| oracle * |" in md
+    # ranked by IQM: the oracle first
+    assert md.index("| 1 | oracle * |") < md.index("| lowest-index |")
+    for name in ("iqm", "profiles", "improvement", "floors"):
+        assert (tmp_path / "report" / "figures" / f"leaderboard_{name}.png").stat().st_size
+        assert (tmp_path / "report" / "figures" / f"leaderboard_{name}.csv").stat().st_size
+    assert len(out["scores"]) == 12
+    # the same scores, the same tables byte for byte
+    first = {f.name: f.read_bytes() for f in (tmp_path / "report").glob("*.csv")}
+    first["leaderboard.md"] = md.encode()
+    write_report(board, paths, tmp_path / "again")
+    for name, data in first.items():
+        assert (tmp_path / "again" / name).read_bytes() == data, name
+
+
+def test_the_docs_show_the_sb3_mapping_table_as_shipped():
+    from pathlib import Path
+
+    from raddqn.leaderboard.sb3_hyper import hyper_markdown
+
+    assert hyper_markdown() in Path("docs/leaderboard.md").read_text()

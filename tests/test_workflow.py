@@ -100,7 +100,7 @@ def test_every_rule_declares_threads_resources_log_and_conda():
     assert "gpu=" in rules["train"]
     env = (REPO / "envs/raddqn.yaml").read_text()
     for dep in ("pytorch=2.13.0", "snakemake", "gymnasium", "networkx", "pandas", "seaborn",
-                "frechetdist"):
+                "frechetdist", "stable-baselines3", "sb3-contrib", "rliable", "pillow"):
         assert dep in env, dep
 
 
@@ -121,6 +121,28 @@ def test_bad_config_stops_before_any_job(wf, override, field):
     assert f": {field}: " in line, line
     assert "Traceback" not in out and "Job stats" not in out
     assert not (wf / "results").exists()
+
+
+def test_the_leaderboard_is_a_job_per_split_agent_and_one_report(wf):
+    p = smk(wf, "-n", "leaderboard", check=True)
+    # the default leaderboard: three splits (two single-floor, one generalise), eleven agents
+    assert re.search(r"^lb_references\s+3$", p.stdout, flags=re.M)
+    assert re.search(r"^lb_run\s+33$", p.stdout, flags=re.M)
+    assert re.search(r"^leaderboard\s+1$", p.stdout, flags=re.M)
+    assert "results/leaderboard/runs/generalise/paper-10/maskable-ppo/scores.csv" in p.stdout
+    p = smk(wf, "-n", "leaderboard", "--profile", "profiles/quick", check=True)
+    assert re.search(r"^lb_run\s+22$", p.stdout, flags=re.M)
+    assert "results/quick/leaderboard/leaderboard.md" in p.stdout
+
+
+def test_a_bad_leaderboard_configuration_stops_before_any_job(wf):
+    (wf / "board.yaml").write_text("seeds: [1]\nagents: [nope]\nprotocols: {}\n")
+    p = smk(wf, "-n", "leaderboard", "--config", "leaderboard=board.yaml")
+    out = p.stdout + p.stderr
+    line = next(ln for ln in out.splitlines() if "config error" in ln)
+    assert p.returncode != 0 and "leaderboard: board.yaml: agents: nope: unknown" in line, line
+    assert "board.yaml: protocols: expected a mapping" in line
+    assert "Traceback" not in out and "Job stats" not in out
 
 
 def test_a_config_error_names_where_the_value_came_from(wf):

@@ -5,14 +5,17 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from ..leaderboard.agents import BUILTIN_NAMES, AgentError
+from ..leaderboard.config import LeaderboardConfigError, load_board
+from ..leaderboard.jobs import agent_job, reference_job, split_floors
+from ..leaderboard.registry import agent_names
+from ..leaderboard.report import write_report
 from .common import UsageError
 
 __all__ = ["cmd_agents", "cmd_references", "cmd_run", "cmd_report"]
 
 
 def _board(path, check_agents: bool = True):
-    from ..leaderboard.config import LeaderboardConfigError, load_board
-
     try:
         return load_board(path, check_agents)
     except LeaderboardConfigError as e:
@@ -30,16 +33,12 @@ def _protocol_split(board, protocol: str, split: str):
 
 
 def cmd_agents(args) -> int:
-    from ..leaderboard.agents import BUILTIN, agent_names
-
     for name in agent_names():
-        print(f"{name}\t{BUILTIN.get(name, 'entry point')}")
+        print(f"{name}\t{'built in' if name in BUILTIN_NAMES else 'entry point'}")
     return 0
 
 
 def cmd_references(args) -> int:
-    from ..leaderboard.jobs import reference_job
-
     board = _board(args.config, check_agents=False)
     _protocol_split(board, args.protocol, args.split)
     refs = reference_job(board, args.protocol, args.split, Path(args.out))
@@ -48,9 +47,6 @@ def cmd_references(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from ..leaderboard.agents import AgentError
-    from ..leaderboard.jobs import agent_job
-
     board = _board(args.config)
     _protocol_split(board, args.protocol, args.split)
     if args.agent not in board.agents:
@@ -65,7 +61,6 @@ def cmd_run(args) -> int:
     if not args.quiet:
         from tqdm import tqdm
 
-        from ..leaderboard.jobs import split_floors
 
         p = board.protocols[args.protocol]
         n = len(board.seeds) * (1 if p.name == "generalise"
@@ -86,8 +81,6 @@ def cmd_run(args) -> int:
 
 
 def cmd_report(args) -> int:
-    from ..leaderboard.report import write_report
-
     board = _board(args.config, check_agents=False)
     write_report(board, [Path(s) for s in args.scores], Path(args.out))
     print(f"the leaderboard to {Path(args.out) / 'leaderboard.md'}")

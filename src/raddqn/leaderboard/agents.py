@@ -15,8 +15,9 @@ An agent is anything with two methods:
     must not look at it. Agents that read the floor itself (``greedy-exposure``, ``oracle``)
     say so with ``privileged = True``, and the leaderboard marks their rows.
 
-The built-in agents are listed in :data:`BUILTIN` (name -> ``"module:factory"``, imported only
-when used, so that naming an agent costs no import of Stable-Baselines3). A user's agent plugs
+The built-in agents are named in :data:`BUILTIN_NAMES` (their factories in
+:mod:`raddqn.leaderboard.registry`, which :func:`~raddqn.leaderboard.registry.make_agent`
+builds them with). A user's agent plugs
 in by a dotted path ``"package.module:factory"`` in the leaderboard's configuration
 (``agents: {mine: "mypkg.agents:make"}``) or through the entry-point group
 ``raddqn.agents`` of an installed package. **That is user code by design**: the leaderboard
@@ -33,8 +34,11 @@ from dataclasses import dataclass, field
 from importlib import metadata
 from typing import Any, Protocol, runtime_checkable
 
-__all__ = ["Agent", "Task", "AgentError", "BUILTIN", "ENTRY_POINT_GROUP", "RADDQN_AGENTS",
-           "agent_names", "make_agent", "resolve_factory"]
+from ..world.env import RadGridEnv
+from ..world.vector_env import RadGridVectorEnv
+
+__all__ = ["Agent", "Task", "AgentError", "BUILTIN_NAMES", "ENTRY_POINT_GROUP", "RADDQN_AGENTS",
+           "check_name", "entry_points", "user_factory"]
 
 ENTRY_POINT_GROUP = "raddqn.agents"
 
@@ -47,15 +51,9 @@ RADDQN_AGENTS = {
                  ("restricted", "improvised"))
 }
 
-#: built-in agents: name -> "module:factory" (imported when the agent is made)
-BUILTIN: dict[str, str] = {
-    **{name: "raddqn.leaderboard.raddqn_agents:make" for name in RADDQN_AGENTS},
-    "sb3-dqn": "raddqn.leaderboard.sb3_agents:make",
-    "maskable-ppo": "raddqn.leaderboard.sb3_agents:make",
-    "random": "raddqn.leaderboard.baselines:make",
-    "greedy-exposure": "raddqn.leaderboard.baselines:make",
-    "oracle": "raddqn.leaderboard.baselines:make",
-}
+#: the built-in agents' names (their factories: :data:`raddqn.leaderboard.registry.BUILTIN`)
+BUILTIN_NAMES = (*RADDQN_AGENTS, "sb3-dqn", "maskable-ppo", "random", "greedy-exposure",
+                 "oracle")
 
 _NAME = re.compile(r"^[a-z0-9][a-z0-9_.-]*$")
 _DOTTED = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")
@@ -69,7 +67,7 @@ class AgentError(ValueError):
 class Task:
     """What an agent trains on: a protocol's environment and floors.
 
-    ``env_kwargs`` are ``gymnasium.make("RadGrid-v0", **env_kwargs)``'s arguments (one floor
+    ``env_kwargs`` are ``RadGridEnv``'s (``gymnasium.make("RadGrid-v0", ...)``'s) arguments (one floor
     for ``single-floor``, a family's train split for ``generalise``); :meth:`make_env` builds
     one environment, :meth:`make_vec` the native vector environment over ``num_envs`` of them.
     ``floors`` are the :class:`raddqn.world.cases.Case` objects training may draw (one for
@@ -86,16 +84,10 @@ class Task:
     hyper: Any = None
     extra: Mapping[str, Any] = field(default_factory=dict)
 
-    def make_env(self, **over):
-        import gymnasium as gym
+    def make_env(self, **over) -> RadGridEnv:
+        return RadGridEnv(**{**self.env_kwargs, **over})
 
-        import raddqn  # noqa: F401  (registers RadGrid-v0)
-
-        return gym.make("RadGrid-v0", **{**self.env_kwargs, **over})
-
-    def make_vec(self, num_envs: int, **over):
-        from ..world.vector_env import RadGridVectorEnv
-
+    def make_vec(self, num_envs: int, **over) -> RadGridVectorEnv:
         return RadGridVectorEnv(num_envs=num_envs, **{**self.env_kwargs, **over})
 
 
@@ -110,45 +102,44 @@ class Agent(Protocol):
     def act(self, obs, mask, env) -> int: ...
 
 
-def resolve_factory(name: str, path: str | None = None) -> Callable:
-    """The factory of agent ``name``: ``path`` ("module:attr", from the configuration), else a
-    built-in, else an entry point of :data:`ENTRY_POINT_GROUP`. Raises :class:`AgentError`."""
+def check_name(name) -> None:
+    """Raise :class:`AgentError` unless ``name`` is a valid agent name."""
     if not isinstance(name, str) or not _NAME.match(name):
         raise AgentError(f"agent {name!r}: a name is lower-case letters, digits, '-', '_' "
                          f"and '.'")
+
+
+def entry_points() -> dict:
+    """The installed entry points of :data:`ENTRY_POINT_GROUP`, by name."""
+    return {ep.name: ep for ep in metadata.entry_points(group=ENTRY_POINT_GROUP)}
+
+
+def user_factory(name: str, path: str | None = None) -> Callable:
+    """The factory of a user's agent: ``path`` ("package.module:attr", the configuration's
+    plugins), else the installed entry point named ``name``. This imports user code, by
+    design, and only the module the configuration or the installed package names. Raises
+    :class:`AgentError` (unknown, unloadable or not callable)."""
+    check_name(name)
     if path is None:
-        path = BUILTIN.get(name)
-    if path is None:
-        eps = {ep.name: ep for ep in metadata.entry_points(group=ENTRY_POINT_GROUP)}
-        if name in eps:
-            return eps[name].load()
-        raise AgentError(f"agent {name!r}: unknown (built in: {', '.join(agent_names())}; "
-                         f"or name its factory in the configuration's plugins: "
-                         f"{{{name}: 'package.module:make'}})")
-    if not isinstance(path, str) or not _DOTTED.match(path):
-        raise AgentError(f"agent {name!r}: factory {path!r} is not 'package.module:function'")
-    module, attr = path.split(":")
-    try:
-        obj = getattr(importlib.import_module(module), attr)
-    except (ImportError, AttributeError) as e:
-        raise AgentError(f"agent {name!r}: cannot load {path}: {e}") from None
+        eps = entry_points()
+        if name not in eps:
+            raise AgentError(f"agent {name!r}: unknown (built in: {', '.join(BUILTIN_NAMES)}; "
+                             f"or name its factory in the configuration's plugins: "
+                             f"{{{name}: 'package.module:make'}})")
+        try:
+            obj = eps[name].load()
+        except (ImportError, AttributeError) as e:
+            raise AgentError(f"agent {name!r}: cannot load entry point {eps[name].value}: "
+                             f"{e}") from None
+    else:
+        if not isinstance(path, str) or not _DOTTED.match(path):
+            raise AgentError(f"agent {name!r}: factory {path!r} is not "
+                             f"'package.module:function'")
+        module, attr = path.split(":")
+        try:
+            obj = getattr(importlib.import_module(module), attr)  # user code, named
+        except (ImportError, AttributeError) as e:
+            raise AgentError(f"agent {name!r}: cannot load {path}: {e}") from None
     if not callable(obj):
-        raise AgentError(f"agent {name!r}: {path} is not callable")
+        raise AgentError(f"agent {name!r}: {path or 'its entry point'} is not callable")
     return obj
-
-
-def make_agent(name: str, path: str | None = None, **options) -> Agent:
-    """Build agent ``name`` (see :func:`resolve_factory`) with ``options``; checks that it has
-    the interface."""
-    agent = resolve_factory(name, path)(name, **options)
-    missing = [m for m in ("train", "act") if not callable(getattr(agent, m, None))]
-    if missing:
-        raise AgentError(f"agent {name!r}: its factory returned an object without "
-                         f"{' and '.join(missing)}()")
-    return agent
-
-
-def agent_names() -> list[str]:
-    """The built-in agents' names and those of the installed entry points."""
-    eps = [ep.name for ep in metadata.entry_points(group=ENTRY_POINT_GROUP)]
-    return list(BUILTIN) + sorted(set(eps) - set(BUILTIN))

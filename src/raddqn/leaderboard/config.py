@@ -21,7 +21,10 @@ from typing import Any
 
 import yaml
 
-from .agents import BUILTIN, AgentError, resolve_factory
+from ..world.cases import CaseError, get_case
+from ..world.families import FamilyError, family_of, split_seeds
+from .agents import BUILTIN_NAMES, AgentError, user_factory
+from .sb3_hyper import rollout_steps
 
 __all__ = ["PROTOCOLS", "LeaderboardConfigError", "Split", "Protocol", "Board", "load_board"]
 
@@ -110,8 +113,8 @@ def load_board(path, check_agents: bool = True) -> Board:
     for a in agents:
         if check_agents or a not in plugins:
             try:
-                if a in plugins or a not in BUILTIN:
-                    resolve_factory(a, plugins.get(a))
+                if a in plugins or a not in BUILTIN_NAMES:
+                    user_factory(a, plugins.get(a))
             except AgentError as e:
                 bad(f"agents: {a}", str(e).split(": ", 1)[1])
     protos: dict[str, Protocol] = {}
@@ -175,8 +178,6 @@ def load_board(path, check_agents: bool = True) -> Board:
         bad("bootstrap", "expected {reps: N, seed: S}")
         boot = {}
     if "maskable-ppo" in agents:
-        from .sb3_agents import rollout_steps
-
         step = rollout_steps("maskable-ppo")
         for p in protos.values():
             if p.budget % step:
@@ -193,9 +194,6 @@ def load_board(path, check_agents: bool = True) -> Board:
 
 def _check_floors(file: str, protos: Mapping[str, Protocol], problems: list[str]) -> None:
     """Every case id known, every family known and holding enough test floors."""
-    from ..world.cases import CaseError, get_case
-    from ..world.families import FamilyError, family_of, split_seeds
-
     for p in protos.values():
         for s in p.splits.values():
             where = f"{file}: protocols: {p.name}: splits: {s.name}"

@@ -27,9 +27,17 @@ from pathlib import Path
 
 import pandas as pd
 
+from ..agent.fingerprint import machine_fingerprint
+from ..agent.hyper import Hyper
 from ..files import atomic_write, write_table
-from .agents import RADDQN_AGENTS, Task, make_agent
+from ..world.cases import get_case
+from ..world.env import RadGridEnv
+from ..world.families import draw_floor, family_of, split_seeds
+from ..world.floors import floor_hash
+from .agents import RADDQN_AGENTS, Task
+from .raddqn_agents import train_together
 from .references import floor_reference
+from .registry import make_agent
 from .scoring import greedy_path, score_row
 
 __all__ = ["SCORE_COLUMNS", "split_floors", "task_for", "reference_job", "agent_job"]
@@ -45,9 +53,6 @@ LIBRARIES = ("raddqn", "torch", "numpy", "gymnasium", "stable-baselines3", "sb3-
 def split_floors(split) -> list[tuple[str, object]]:
     """A split's scored floors as (floor id, Case): its catalogue cases, or the first
     ``floors`` test floors of its family (ids ``FAMILY-sSEED``)."""
-    from ..world.cases import get_case
-    from ..world.families import draw_floor, family_of, split_seeds
-
     if split.family is None:
         return [(c, get_case(c)) for c in split.cases]
     fam = family_of(split.family)
@@ -56,8 +61,6 @@ def split_floors(split) -> list[tuple[str, object]]:
 
 
 def _hyper(board, protocol):
-    from ..agent.hyper import Hyper
-
     obs = "planes" if protocol.name == "generalise" else "sources"
     return Hyper(**{"observation": obs, **board.hyper, "episodes": protocol.episodes})
 
@@ -95,8 +98,6 @@ def _versions() -> dict:
 
 def _machine() -> dict:
     import torch
-
-    from ..agent.fingerprint import machine_fingerprint
 
     return machine_fingerprint(torch.get_num_threads(), "n/a")
 
@@ -169,18 +170,11 @@ def _scored(agent, seed: int, fid, floors: dict, h) -> dict:
     """The agent's greedy path on each floor it is scored on: the one it trained on
     (single-floor), or every floor of the split (generalise), in the environment with the
     protocol's observation."""
-    import gymnasium as gym
-
-    import raddqn  # noqa: F401  (registers RadGrid-v0)
-
-    return {f: greedy_path(agent, gym.make("RadGrid-v0", case=floors[f],
-                                           observation=h.observation), seed)
+    return {f: greedy_path(agent, RadGridEnv(case=floors[f], observation=h.observation), seed)
             for f in ([fid] if fid is not None else list(floors))}
 
 
 def _finish(agent, info, wall, d, seed, fid, board, protocol, split, floors, h) -> None:
-    from ..world.floors import floor_hash
-
     paths = _scored(agent, seed, fid, floors, h)
     if info["env_steps"] > protocol.budget:
         raise ValueError(f"agent {agent.name}: used {info['env_steps']} environment steps, "
@@ -197,8 +191,6 @@ def _finish(agent, info, wall, d, seed, fid, board, protocol, split, floors, h) 
 
 def _raddqn_runs(board, agent_name, protocol, split, floors, todo, refs) -> None:
     """A RadDQN variant's runs of a split, trained in one batch (per floor shape)."""
-    from .raddqn_agents import train_together
-
     agents = [make_agent(agent_name) for _ in todo]
     runs = [(a, seed, d / "trainer", floors.get(fid)) for a, (d, seed, fid) in
             zip(agents, todo, strict=True)]

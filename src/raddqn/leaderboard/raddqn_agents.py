@@ -22,7 +22,12 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+import torch
 
+from ..agent.hyper import LOG_COLUMN as C
+from ..agent.hyper import Hyper, RunSpec
+from ..agent.qnet import STATE_DICT_NAMES
+from ..agent.runner import train_runs
 from .agents import RADDQN_AGENTS
 
 __all__ = ["RadDQNAgent", "make", "train_together"]
@@ -44,16 +49,11 @@ class RadDQNAgent:
         return train_together([(self, seed, out_dir, case)], task, budget)[0]
 
     def _load(self, params: dict, hyper) -> None:
-        import torch
-
-        from ..agent.qnet import STATE_DICT_NAMES
-
         self.weights = [params[k].double() for k in STATE_DICT_NAMES]
         self.slope = hyper.leaky_slope
-        self._torch = torch
 
     def act(self, obs, mask, env) -> int:
-        torch, W = self._torch, self.weights
+        W = self.weights
         x = torch.as_tensor(np.asarray(obs), dtype=torch.float32).double()
         h1 = torch.nn.functional.leaky_relu(W[0] @ x + W[1], self.slope)
         h2 = torch.nn.functional.leaky_relu(W[2] @ h1 + W[3], self.slope)
@@ -63,8 +63,6 @@ class RadDQNAgent:
 
 
 def _hyper(task, budget: int):
-    from ..agent.hyper import Hyper
-
     h = task.hyper if task.hyper is not None else Hyper()
     return replace(h, move_budget=int(budget))
 
@@ -73,9 +71,6 @@ def train_together(runs, task, budget: int) -> list[dict]:
     """Train ``runs`` ((agent, seed, out_dir, case) of RadDQN agents; ``case`` the floor of a
     single-floor run, None on generalise) with ``task``'s hyperparameters in one batch; each
     agent keeps its final network. Returns each run's ``{"curve", "env_steps"}``."""
-    from ..agent.hyper import RunSpec
-    from ..agent.runner import train_runs
-
     h = _hyper(task, budget)
     specs = []
     for agent, seed, _, case in runs:
@@ -89,8 +84,6 @@ def train_together(runs, task, budget: int) -> list[dict]:
     results = train_runs(specs, h, out_dirs=[Path(r[2]) for r in runs],
                          step=steps.pop() if len(steps) == 1 else "auto")
     out = []
-    from ..agent.hyper import LOG_COLUMN as C
-
     for (agent, *_), res in zip(runs, results, strict=True):
         agent._load(res.params, h)
         logs = res.logs

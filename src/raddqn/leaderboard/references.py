@@ -22,10 +22,15 @@ agent walking the certified path scores exactly 1.
 from __future__ import annotations
 
 import numpy as np
+import torch
 
+from ..agent.hyper import Hyper
 from ..world.budgets import BATCH_NODE_BUDGET
+from ..world.core import GridBatch
 from ..world.floors import floor_hash
-from ..world.reward import discounted_return, path_exposure, path_rewards
+from ..world.ground_truth import dijkstra
+from ..world.ground_truth import optimum as solve
+from ..world.reward import discounted_return, path_exposure, path_rewards, reward_field
 
 __all__ = ["RANDOM_ROLLOUTS", "RANDOM_SEED", "REFERENCE_TIME_BUDGET", "floor_reference",
            "normalised", "optimum", "optimum_path", "path_score", "random_return"]
@@ -42,8 +47,6 @@ _OPTIMA: dict[tuple, dict] = {}
 
 def _objective(hyper):
     if hyper is None:
-        from ..agent.hyper import Hyper
-
         hyper = Hyper()
     return hyper.reward_config(), hyper.gamma, hyper.max_moves
 
@@ -59,8 +62,6 @@ def optimum(case, hyper=None) -> dict:
     max_moves = _moves(case, hyper)
     key = (floor_hash(case), cfg, gamma, max_moves)
     if key not in _OPTIMA:
-        from ..world.ground_truth import optimum as solve
-
         _OPTIMA[key] = solve(case, cfg, gamma, max_moves, node_budget=BATCH_NODE_BUDGET,
                              time_budget=REFERENCE_TIME_BUDGET)
     return _OPTIMA[key]
@@ -76,11 +77,6 @@ def random_return(case, hyper=None, rollouts: int = RANDOM_ROLLOUTS,
     """The random valid-move policy's expected discounted return on ``case``: (mean, standard
     error, share of episodes that reach E), over ``rollouts`` episodes stepped together on the
     batched core."""
-    import torch
-
-    from ..world.core import GridBatch
-    from ..world.reward import reward_field
-
     cfg, gamma, _ = _objective(hyper)
     core = GridBatch([case] * rollouts, cfg, _moves(case, hyper))
     rew = reward_field(case, cfg).ravel().astype(np.float64)
@@ -119,8 +115,6 @@ def path_score(case, path, hyper=None) -> dict:
 
 def floor_reference(case, hyper=None) -> dict:
     """A floor's references (module docstring) as a JSON-ready dict."""
-    from ..world.ground_truth import dijkstra
-
     cfg, gamma, _ = _objective(hyper)
     opt = optimum(case, hyper)
     dij = dijkstra(case, cfg, gamma, _moves(case, hyper))

@@ -4,8 +4,8 @@ Both step the native vector environment through :class:`~raddqn.leaderboard.sb3_
 RadGridSB3VecEnv` (DQN one sub-environment, MaskablePPO the table's ``n_envs``), with the
 environment the protocol trains on (observation noise on, as in the paper). Their
 hyperparameters, and how each maps from the paper's Table I, are
-``config/leaderboard/sb3-hyper.csv`` (docs/leaderboard.md shows it); :data:`DQN_HYPER` and
-:data:`PPO_HYPER` are read from it.
+``config/leaderboard/sb3-hyper.csv`` (:mod:`raddqn.leaderboard.sb3_hyper`; docs/leaderboard.md
+shows it).
 
 - ``sb3-dqn`` has no action masks: an invalid move is replaced by the environment's next valid
   one in index order, the rule the release's own DQN lives by.
@@ -19,47 +19,15 @@ SB3's pickled zip.
 
 from __future__ import annotations
 
-import csv
-from functools import cache
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["SB3Agent", "hyper_table", "make", "rollout_steps"]
+from ..files import atomic_write
+from .sb3_hyper import params
+from .sb3_vec import RadGridSB3VecEnv
 
-@cache
-def hyper_table() -> list[dict]:
-    """``config/leaderboard/sb3-hyper.csv``: agent, parameter, value, table_i, note."""
-    from ..data import data_file
-
-    with open(data_file("leaderboard", "sb3-hyper.csv"), newline="") as f:
-        return list(csv.DictReader(f))
-
-
-def _value(text: str):
-    """A value of the table: an int, a float, a bool, a list of ints, or a name."""
-    if text in ("True", "False"):
-        return text == "True"
-    if text.startswith("[") and text.endswith("]"):
-        return [int(v) for v in text[1:-1].split(",")]
-    for kind in (int, float):
-        try:
-            return kind(text)
-        except ValueError:
-            pass
-    return text
-
-
-def _params(agent: str) -> dict:
-    return {r["parameter"]: _value(r["value"]) for r in hyper_table() if r["agent"] == agent
-            and r["value"] != "-"}
-
-
-def rollout_steps(agent: str) -> int:
-    """The environment steps of one rollout of an on-policy agent (its budget's unit)."""
-    p = _params(agent)
-    return int(p["n_envs"]) * int(p["n_steps"])
-
+__all__ = ["SB3Agent", "make"]
 
 class SB3Agent:
     """``sb3-dqn`` or ``maskable-ppo`` (module docstring)."""
@@ -68,7 +36,7 @@ class SB3Agent:
 
     def __init__(self, name: str, **options):
         self.name = name
-        self.params = {**_params(name), **options}
+        self.params = {**params(name), **options}
         self.model = None
 
     def _policy_kwargs(self, p: dict) -> dict:
@@ -80,8 +48,6 @@ class SB3Agent:
 
     def train(self, task, budget: int, seed: int, out_dir) -> dict:
         import torch
-
-        from .sb3_vec import RadGridSB3VecEnv
 
         p = dict(self.params)
         kwargs = self._policy_kwargs(p)
@@ -107,8 +73,6 @@ class SB3Agent:
         self.model.learn(total_timesteps=budget)
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        from ..files import atomic_write
-
         atomic_write(out / "policy.pt",
                      lambda t: torch.save(self.model.policy.state_dict(), t))
         curve = [{"env_steps": s, "return": r, "won": w} for s, r, w in env.episodes]
