@@ -83,7 +83,7 @@ class _Batch(ctypes.Structure):
                             "c_sync_slow")],
         *[(n, _F) for n in ("gamma", "slope", "lr", "beta1", "beta2", "adam_eps", "sync_every",
                             "slowness", "eps_min", "eps_decay", "pr_threshold")],
-        *[(n, _I) for n in ("c_steps", "c_win", "c_epsilon", "k0", "count0", "ptr0")],
+        *[(n, _I) for n in ("c_steps", "c_win", "c_epsilon", "k0", "k_end", "count0", "ptr0")],
         ("step0", _F),
         *[(n, _P) for n in ("nbr", "open_moves", "reward_table", "exit", "start", "base_obs",
                             "pos", "visited", "moves", "mask")],
@@ -92,7 +92,8 @@ class _Batch(ctypes.Structure):
                             "t_u", "t_v", "t_noise", "t_keys", "code_buf", "unsynced", "improv",
                             "sync_F", "fast_ok", "slow_ok", "acc", "disc", "logs", "bad",
                             "ep", "entries", "wins", "win_hist", "win_steps", "steps_hist",
-                            "steps_total", "rwf", "rwf_best", "rwf_new_max", "prof")],
+                            "steps_total", "rwf", "rwf_best", "rwf_new_max", "new_floor",
+                            "pend", "lane_k", "prof")],
     ]
 
 
@@ -376,6 +377,15 @@ class FusedTrainer(Trainer):
             "rwf_best": (self.rwf_best, torch.float64),
             "rwf_new_max": (self.rwf_new_max, torch.bool),
         }
+        if self.any_family:  # lanes that change floor each episode (raddqn.agent.episode_floors)
+            if getattr(self, "_pend", None) is None or len(self._pend) != self.R:
+                self._pend = torch.zeros(self.R, dtype=torch.bool)
+                self._lane_k = torch.zeros(self.R, dtype=torch.long)
+            self._new_floor = torch.tensor([fs is not None for fs in self.lane_floors])
+            arrays.update(new_floor=(self._new_floor, torch.bool), pend=(self._pend, torch.bool),
+                          lane_k=(self._lane_k, torch.long))
+        else:
+            b.new_floor = b.pend = b.lane_k = None
         if hasattr(self, "t_u"):
             arrays.update(t_u=(self.t_u, torch.float64), t_v=(self.t_v, torch.float64),
                           t_keys=(self.t_keys, key_dtype(h.replay_size)))
@@ -405,23 +415,40 @@ class FusedTrainer(Trainer):
         self._point()
 
     def tick(self) -> None:
-        """The rest of the current chunk: ``h.chunk - tick_no % h.chunk`` ticks at once."""
+        """The rest of the current chunk: ``h.chunk - tick_no % h.chunk`` ticks at once (or
+        up to the move budget's end, where it falls in this chunk)."""
         h = self.h
         k0 = self.tick_no % h.chunk
         if k0 == 0:
             self._refill()
             self._flushed = 0
+        k_end = h.chunk
+        last = bool(h.move_budget) and h.move_budget - self.tick_no <= h.chunk - k0
+        if last:  # the budget ends the runs within this chunk
+            k_end = k0 + h.move_budget - self.tick_no
         b = self._b
-        b.k0, b.count0, b.ptr0, b.step0 = k0, self.count, self.ptr, float(self.adam_step)
+        b.k0, b.k_end, b.count0, b.ptr0, b.step0 = (k0, k_end, self.count, self.ptr,
+                                                    float(self.adam_step))
+        if self.any_family:
+            self._lane_k.fill_(k0)
         self._lib.raddqn_run(ctypes.byref(b))
-        n = h.chunk - k0  # every lane's fill level, slot and Adam steps move on alike
+        while self.any_family and bool(self._pend.any()):
+            # lanes stopped at an episode end: their next floors into their tables (in place),
+            # then on from there (reset first); a lane stopped on the budget's last move stops
+            pend = self._pend.nonzero()[:, 0]
+            stop = pend[(self._lane_k[pend] == k_end)] if last else pend[:0]
+            self._pend[stop] = False
+            self._next_floors(sorted(set(pend.tolist()) - set(stop.tolist())))
+            if bool(self._pend.any()):
+                self._lib.raddqn_run(ctypes.byref(b))
+        n = k_end - k0  # every lane's fill level, slot and Adam steps move on alike
         learning = sum(min(self.count + i, h.replay_size) > h.batch_size for i in range(1, n + 1))
         self.count = min(self.count + n, h.replay_size)
         self.ptr = (self.ptr + n) % h.replay_size
         self.adam_step += learning
         self.tick_no += n
         self._flush()
-        done = ((self.ep >= h.episodes) | self.bad) & self.real
+        done = ((self.ep >= h.episodes) | self.bad | self.out_of_moves) & self.real
         if bool(done.any()):
             self._retire(done)
 

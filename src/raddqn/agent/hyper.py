@@ -36,7 +36,7 @@ if TYPE_CHECKING:  # annotations only: the run types need neither at run time
 __all__ = [
     "EXPLORATIONS", "SYNCS", "VARIANTS", "variant_label", "ACTION_TYPES", "LOG_FIELDS",
     "LOG_COLUMN", "RELEASE_SEEDS", "WIN_HISTORIES", "OBJECTIVE_FIELDS", "Hyper", "RunSpec",
-    "RunResult", "STEPS", "CHECKPOINT_EVERY",
+    "RunResult", "STEPS", "CHECKPOINT_EVERY", "SPLITS",
 ]
 
 EXPLORATIONS = ("vanilla", "restricted", "partial")  #: exp_v, exp_r, exp_pr (Algorithm 1)
@@ -73,7 +73,9 @@ def variant_label(variant: tuple[str, str], style: str = "plain") -> str:
 
 
 #: fields added after runs were published: :meth:`Hyper.to_dict` leaves them out at their default
-OMITTED_AT_DEFAULT = ("observation",)
+OMITTED_AT_DEFAULT = ("observation", "move_budget")
+#: the splits of a floor family a run may train on (raddqn.world.families.split_seeds)
+SPLITS = ("train", "test")
 
 
 @dataclass(frozen=True)
@@ -115,6 +117,11 @@ class Hyper:
     #: number of sources (one network for floors of different source counts). Left out of
     #: to_dict() at its default, so that runs of the paper's observation write the same files
     observation: str = "sources"
+    #: a run stops after exactly this many moves (environment steps), even within an
+    #: episode (whose partial log is dropped: RunResult.logs holds the episodes it completed);
+    #: ``episodes`` is then an upper bound, and epsilon still falls by 1 / episodes per
+    #: episode. 0: no budget (a run plays ``episodes`` episodes). Left out of to_dict() at 0
+    move_budget: int = 0
 
     def __post_init__(self):
         for f in fields(self):
@@ -137,6 +144,9 @@ class Hyper:
                   "pr_window", "improv_last_wins", "improv_exclude_last"):
             if getattr(self, k) <= 0:
                 raise ValueError(f"hyperparameter {k} must be a positive integer")
+        if self.move_budget < 0:
+            raise ValueError(f"hyperparameter move_budget must be a non-negative integer (0: no "
+                             f"budget), got {self.move_budget!r}")
         if min(self.hidden) <= 0:
             raise ValueError("hyperparameter hidden must hold positive widths")
         for k in ("gamma", "eps_start", "eps_min", "pr_threshold", "leaky_slope"):
@@ -193,21 +203,52 @@ class Hyper:
 
 @dataclass(frozen=True)
 class RunSpec:
-    """One run: a case (id or :class:`~raddqn.world.cases.Case`), exploration, sync and seed."""
+    """One run: a case (id or :class:`~raddqn.world.cases.Case`), exploration, sync and seed.
 
-    case: str | Case
+    Or, with ``family`` (a family of ``config/floors.yaml``) and ``case`` None, a run that
+    plays a new floor of the family's ``split`` each episode (the "generalise" protocol:
+    :mod:`raddqn.agent.episode_floors`; it needs ``observation="planes"``);
+    :meth:`on_family` builds one."""
+
+    case: str | Case | None
     exploration: str
     sync: str
     seed: int
+    family: str | None = None
+    split: str = "train"
 
     def __post_init__(self):
+        if self.family is None:
+            if self.case is None:
+                raise ValueError("a run needs a case (or a family)")
+            if self.split != "train":
+                raise ValueError(f"split={self.split!r} needs a family")
+        else:
+            if not isinstance(self.family, str) or not self.family:
+                raise ValueError(f"family must be a family's name, got {self.family!r}")
+            if self.case is not None:
+                case = self.case.id if isinstance(self.case, Case) else self.case
+                raise ValueError(f"a run plays a case or a family, not both (case {case!r}, "
+                                 f"family {self.family!r})")
+            if self.split not in SPLITS:
+                raise ValueError(f"split must be one of {SPLITS}, got {self.split!r}")
         if self.exploration not in EXPLORATIONS:
             raise ValueError(f"exploration must be one of {EXPLORATIONS}, got {self.exploration!r}")
         if self.sync not in SYNCS:
             raise ValueError(f"sync must be one of {SYNCS}, got {self.sync!r}")
 
+    @classmethod
+    def on_family(cls, family: str, exploration: str, sync: str, seed: int,
+                  split: str = "train") -> RunSpec:
+        """A run that plays a new floor of ``family``'s ``split`` each episode."""
+        return cls(None, exploration, sync, seed, family=family, split=split)
+
     @property
     def case_id(self) -> str:
+        """The case's id; for a family run the family's name (``FAMILY-test`` on the test
+        split), the first part of its :attr:`name`."""
+        if self.family is not None:
+            return self.family if self.split == "train" else f"{self.family}-{self.split}"
         return self.case.id if isinstance(self.case, Case) else str(self.case)
 
     @property
@@ -221,10 +262,15 @@ class RunResult:
     """Everything one run produced (arrays are NumPy, on the CPU)."""
 
     spec: RunSpec
-    case: Case
-    logs: np.ndarray  #: (episodes, len(LOG_FIELDS)) float64
-    codes: np.ndarray  #: per move: cell entered * 4 + action type, int32
+    case: Case  #: the floor (a family run: the floor of its first episode)
+    logs: np.ndarray  #: (episodes, len(LOG_FIELDS)) float64, the episodes completed
+    #: per move: cell entered * 4 + action type, int32; all ``moves`` moves (with a move
+    #: budget, the last ``moves - logs[:, steps].sum()`` are those of the dropped partial episode)
+    codes: np.ndarray
     params: dict[str, torch.Tensor]  #: final online network, nn.Sequential state-dict names
-    moves: int
+    moves: int  #: the moves (environment steps) made; Hyper.move_budget where it stopped the run
     status: str = "complete"
     error: str = ""
+    #: a family run: the floor seed (of the family's split) each logged episode played, int64,
+    #: one per row of ``logs``; None for a run on one case
+    floors: np.ndarray | None = None

@@ -6,7 +6,10 @@
 - ``episodes.csv``: one row per episode (:data:`EPISODE_COLUMNS`).
 - ``trajectories.npz``: ``cells`` (flat index ``y * N + x`` of every cell entered, all episodes
   one after another), ``types`` (action type of each move: 0 random, 1 model, 2 converted),
-  ``offsets`` (episode e's moves are ``offsets[e]:offsets[e + 1]``), ``start``, ``grid_size``.
+  ``offsets`` (episode e's moves are ``offsets[e]:offsets[e + 1]``), ``start``, ``grid_size``;
+  for a run on a floor family, ``floors``, the floor seed of each episode (``start`` and the
+  other files are those of its first episode's floor). With a move budget the moves of a
+  partial last episode follow ``offsets[-1]`` in ``cells`` and ``types``.
 - ``visits.npz``: ``all`` and ``last10`` (N x N ``[y, x]`` visit counts over the whole training
   and its last 10 % of episodes; the start cell counts once per episode) and ``action_types``
   (3 x N x N: moves of each type by the cell they were taken from).
@@ -128,8 +131,10 @@ def write_run(result, hyper, directory, meta: dict, greedy: dict | None = None) 
     types = (result.codes % 4).astype(np.int8)
     if result.status == "complete":
         _write_text(d / "episodes.csv", episodes_table(result.logs))
+        floors = {} if result.floors is None else {"floors": result.floors}
         _write_npz(d / "trajectories.npz", cells=cells, types=types, offsets=offsets,
-                   start=np.int64(case.cell(case.start)), grid_size=np.int64(case.grid_size))
+                   start=np.int64(case.cell(case.start)), grid_size=np.int64(case.grid_size),
+                   **floors)
         n_ep = len(steps)
         all_v, by_type = _visits(case, cells, types, offsets, 0)
         last_v, _ = _visits(case, cells, types, offsets, n_ep - max(1, n_ep // 10))
@@ -138,7 +143,10 @@ def write_run(result, hyper, directory, meta: dict, greedy: dict | None = None) 
         write_greedy(d, greedy)
     info = {
         "run": result.spec.name, "case": case.to_dict(), "exploration": result.spec.exploration,
-        "sync": result.spec.sync, "seed": result.spec.seed, "hyper": hyper.to_dict(),
+        "sync": result.spec.sync, "seed": result.spec.seed,
+        **({} if result.spec.family is None else
+           {"family": result.spec.family, "split": result.spec.split}),
+        "hyper": hyper.to_dict(),
         "status": result.status, "error": result.error, "moves": result.moves,
         "episodes": len(steps),
         "versions": {"python": platform.python_version(), "torch": torch.__version__,

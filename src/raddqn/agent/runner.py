@@ -18,6 +18,7 @@ import torch
 
 from ..world.cases import Case, get_case
 from . import run_files as rio
+from .episode_floors import EpisodeFloors, check_family_runs, family_floor
 from .fingerprint import machine_fingerprint
 from .fused import FusedTrainer, resolve_step
 from .greedy import greedy_summary
@@ -29,10 +30,21 @@ __all__ = ["train_runs"]
 
 def _identity(spec: RunSpec, case: Case, h: Hyper, step: str) -> str:
     """What a checkpoint must match to be resumed: the run's case, variant, seed,
-    hyperparameters and training step (fused or reference: their last bits differ)."""
-    return json.dumps({"case": case.to_dict(), "exploration": spec.exploration,
-                       "sync": spec.sync, "seed": spec.seed, "hyper": h.to_dict(),
-                       "step": step}, sort_keys=True)
+    hyperparameters and training step (fused or reference: their last bits differ); a family
+    run's family and split too (its case: the floor of its first episode)."""
+    d = {"case": case.to_dict(), "exploration": spec.exploration, "sync": spec.sync,
+         "seed": spec.seed, "hyper": h.to_dict(), "step": step}
+    if spec.family is not None:
+        d.update(family=spec.family, split=spec.split)
+    return json.dumps(d, sort_keys=True)
+
+
+def _case(spec: RunSpec, cases_path) -> Case:
+    """A run's case; a family run's, the floor of its first episode."""
+    if spec.family is None:
+        return get_case(spec.case, cases_path)
+    fs = EpisodeFloors.of(spec)
+    return family_floor(fs.family, fs.next())
 
 
 def train_runs(
@@ -63,7 +75,8 @@ def train_runs(
     """
     h = hyper or Hyper()
     specs = list(specs)
-    cases = [get_case(s.case, cases_path) for s in specs]
+    check_family_runs(specs, h)
+    cases = [_case(s, cases_path) for s in specs]
     step = resolve_step(step, h, device)
     trainer_class = FusedTrainer if step == "fused" else Trainer
     ident = [_identity(s, c, h, step) for s, c in zip(specs, cases, strict=True)]
@@ -71,7 +84,8 @@ def train_runs(
     out: dict[int, RunResult] = {}
     for members in _batches(states, cases, h.observation):
         t0 = time.perf_counter()  # the batch's wall time counts its trainer's set-up
-        tr = trainer_class([RunSpec(cases[i], specs[i].exploration, specs[i].sync, specs[i].seed)
+        tr = trainer_class([specs[i] if specs[i].family is not None else
+                            RunSpec(cases[i], specs[i].exploration, specs[i].sync, specs[i].seed)
                             for i in members], h, device=device)
         if states[members[0]] is not None:
             tr.load_lane_states([states[i] for i in members])

@@ -34,6 +34,7 @@ import torch
 
 from ..world.cases import get_case
 from ..world.core import GridBatch
+from .episode_floors import EpisodeFloors, check_family_runs, family_floor
 from .exploration import choose_action, conversion_allowed, next_epsilon
 from .history import WinHistory, empty_history, record_episodes
 from .hyper import ACTION_TYPES, EXPLORATIONS, LOG_COLUMN, LOG_FIELDS, Hyper, RunResult, RunSpec
@@ -44,6 +45,9 @@ from .sync import improvised_gates, sync_decision, sync_now
 __all__ = ["Trainer", "run_generator"]
 
 C = LOG_COLUMN  # the episode log's columns by name
+#: the floors of its family runs a trainer keeps built (case and tables), the least recently
+#: drawn dropped first (a 16 x 16 floor's tables are some 10 kB)
+FLOOR_CACHE = 2048
 #: the log column counting each action type, indexed by the type's code (0, 1, 2)
 ACTION_TYPE_COLUMNS = tuple(C[f"n_{t}"] for t in ACTION_TYPES)
 
@@ -68,7 +72,7 @@ class Trainer:
         self.device = dev = torch.device(device)
         self.dtype = dt = torch.float32
         self.specs = list(specs)
-        self.cases = [get_case(s.case, cases_path) for s in self.specs]
+        check_family_runs(self.specs, h)
         # With several intra-op threads, a batched product with a single batch entry and one
         # row takes another kernel path on CPU; a run alone then computes beside a ghost copy
         # whose results are dropped. With one thread (the default) no ghost is needed.
@@ -76,6 +80,15 @@ class Trainer:
         self.ghosts = self._needs_ghosts()
         if len(self.specs) == 1 and self.ghosts:
             self.lane_run = [0, -1]
+        # a family run's floor stream, per lane (None: a run on one case); its first draw is
+        # the floor of its first episode (raddqn.agent.episode_floors)
+        self.lane_floors = [EpisodeFloors.of(self.specs[max(r, 0)]) for r in self.lane_run]
+        self._floor_built: dict[tuple[str, int], tuple] = {}
+        first = {max(r, 0): family_floor(fs.family, fs.next())
+                 for r, fs in zip(self.lane_run, self.lane_floors, strict=True) if fs is not None}
+        self.cases = [first[i] if s.family is not None else get_case(s.case, cases_path)
+                      for i, s in enumerate(self.specs)]
+        self.any_family = bool(first)
         lane_cases = [self.cases[max(r, 0)] for r in self.lane_run]
         # the network's input: the paper's per-source planes or the fixed planes
         # (h.observation; raddqn.world.core.observation_size)
@@ -231,6 +244,15 @@ class Trainer:
             self._end_episodes(ended, won)
         if k == h.chunk - 1:
             self._flush()
+        if self.out_of_moves and self.R:  # the move budget ends every run left, mid-episode
+            self._flush()
+            self._retire(self.real.clone())
+
+    @property
+    def out_of_moves(self) -> bool:
+        """Whether the runs have made ``h.move_budget`` moves (every lane of a batch moves
+        once a tick from tick 0, so a run's moves are the tick count)."""
+        return 0 < self.h.move_budget <= self.tick_no
 
     def _gates(self) -> None:
         """Algorithm 2's episode-level half, kept until the next episode ends (with
@@ -286,12 +308,41 @@ class Trainer:
         self.acc[e] = 0
         self.disc = torch.where(e, 1.0, self.disc)
         self.prev_r = torch.where(e, 0.0, self.prev_r)
+        done = ((self.ep >= h.episodes) | self.bad | self.out_of_moves) & self.real
+        if self.any_family:  # a new floor for each family run that goes on, before its reset
+            self._next_floors((e & ~done).nonzero()[:, 0].tolist())
         self.env.reset(e)
         self.obs = torch.where(e[:, None], self.env.observe(), self.obs)
-        done = ((self.ep >= h.episodes) | self.bad) & self.real
         if bool(done.any()):
             self._flush()
             self._retire(done)
+
+    def _floor(self, family: str, k: int) -> tuple:
+        """Floor ``k`` of ``family``: ``(case, tables)``, built once, then kept (shared by the
+        lanes; the least recently drawn dropped first)."""
+        key = (family, k)
+        built = self._floor_built.pop(key, None)
+        if built is None:
+            case = family_floor(family, k)
+            built = case, self.env.tables_of(case)
+            if len(self._floor_built) >= FLOOR_CACHE:
+                self._floor_built.pop(next(iter(self._floor_built)))
+        self._floor_built[key] = built
+        return built
+
+    def _next_floors(self, lanes: Sequence[int]) -> None:
+        """Each family lane of ``lanes`` draws its next floor from its floor stream and plays
+        it from its next reset (its tables copied into the lane's in place)."""
+        moved, cases, tables = [], [], []
+        for lane in lanes:
+            fs = self.lane_floors[lane]
+            if fs is None:
+                continue
+            case, t = self._floor(fs.family, fs.next())
+            moved.append(lane)
+            cases.append(case)
+            tables.append(t)
+        self.env.set_floors(moved, cases, tables)
 
     def _history(self) -> WinHistory:
         return WinHistory(*(getattr(self, f) for f in WinHistory._fields))
@@ -319,13 +370,17 @@ class Trainer:
             codes = np.concatenate(self._codes[lane]) if self._codes[lane] else np.zeros(0)
             logs = self.logs[lane, :n_ep].cpu().numpy()
             moves = int(logs[:, C["steps"]].sum()) if len(logs) else 0
+            if not bad and n_ep < self.h.episodes:  # stopped by the move budget
+                moves = self.h.move_budget
             spec = self.specs[run]
+            fs = self.lane_floors[lane]
             self.results[run] = RunResult(
                 spec=spec, case=self.cases[run], logs=logs, codes=codes[:moves].astype(np.int32),
                 params=self.mlp.state_dict(self.online_params, lane), moves=moves,
                 status="error" if bad else "complete",
                 error=(f"run {spec.name}: loss became NaN or infinite during episode {n_ep + 1}"
                        if bad else ""),
+                floors=None if fs is None else np.array(fs.played[:n_ep], dtype=np.int64),
             )
         keep = [i for i in range(self.R) if not bool(done[i]) and self.lane_run[i] >= 0]
         if not keep:
@@ -357,6 +412,7 @@ class Trainer:
             setattr(self, name, getattr(self, name)[:, idx])
         self.env.select(idx)
         self.gens = [self.gens[i] for i in keep]
+        self.lane_floors = [self.lane_floors[i] for i in keep]
         self.lane_run = [self.lane_run[i] for i in keep]
         self._codes = [self._codes[i] for i in keep]
         self.R = len(keep)
@@ -382,6 +438,9 @@ class Trainer:
         st["codes"] = torch.from_numpy(np.concatenate(codes) if codes else
                                        np.zeros(0, np.int32))
         st["scalars"] = torch.tensor([self.tick_no, self.count, self.ptr], dtype=torch.long)
+        fs = self.lane_floors[lane]
+        if fs is not None:  # a family run: the floors drawn so far, the current one last
+            st["floors"] = torch.tensor(fs.played, dtype=torch.long)
         st["adam_step"] = self.adam_step.cpu().clone()
         return st
 
@@ -403,6 +462,18 @@ class Trainer:
             setattr(self.env, n, torch.stack([st[f"env_{n}"] for st in states]).to(self.device))
         for g, st in zip(self.gens, states, strict=True):
             g.set_state(st["generator"])
+        if self.any_family:  # each family lane back on its stream and its episode's floor
+            lanes = []
+            for lane, (fs, st) in enumerate(zip(self.lane_floors, states, strict=True)):
+                if (fs is None) != ("floors" not in st):
+                    raise ValueError("a checkpoint of a family run resumes a family run only")
+                if fs is not None:
+                    self.lane_floors[lane] = fs = EpisodeFloors(fs.family, fs.split, fs.seed)
+                    fs.restore(st["floors"].tolist())
+                    lanes.append(lane)
+            built = [self._floor(self.lane_floors[i].family, self.lane_floors[i].played[-1])
+                     for i in lanes]
+            self.env.set_floors(lanes, [c for c, _ in built], [t for _, t in built])
         self._codes = [[st["codes"].numpy()] for st in states]
         self.adam_step = states[0]["adam_step"].to(self.device)
         self._bind()

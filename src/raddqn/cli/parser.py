@@ -182,8 +182,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(command_path="plan")
 
     p = sub.add_parser("train", help="train one run into --out DIR")
-    p.add_argument("--case", default=None, help="a catalogue case (or give --floor FILE)")
+    p.add_argument("--case", default=None,
+                   help="a catalogue case (or give --floor FILE, or --family NAME)")
     add_floor_flag(p)
+    p.add_argument("--family", default=None, metavar="NAME",
+                   help="a floor family of config/floors.yaml: a new floor of --split each "
+                   "episode (needs --set observation=planes; docs/trainer.md)")
+    p.add_argument("--split", choices=("train", "test"), default=None,
+                   help="the family's split (default train)")
     p.add_argument("--exploration", choices=EXPLORATIONS, required=True)
     p.add_argument("--sync", choices=SYNCS, required=True)
     p.add_argument("--seed", type=seed, required=True, help="0 <= seed < 2**64")

@@ -20,6 +20,7 @@ import torch
 import yaml
 from tqdm import tqdm
 
+from ..agent.episode_floors import EpisodeFloors, check_family_runs, family_floor
 from ..agent.fused import resolve_step
 from ..agent.hyper import EXPLORATIONS, LOG_COLUMN, SYNCS, Hyper, RunSpec
 from ..agent.run_files import CheckpointError
@@ -105,11 +106,19 @@ def _train(args, specs, dirs) -> int:
     hyper = _hyper(args)
     device = resolve_device(args.device)
     # unknown cases fail before anything is written
-    cases = [s.case if isinstance(s.case, Case) else get_case(s.case, args.cases)
-             for s in specs]
+    try:
+        cases = [family_floor(s.family, EpisodeFloors.of(s).next()) if s.family is not None
+                 else s.case if isinstance(s.case, Case) else get_case(s.case, args.cases)
+                 for s in specs]
+    except ValueError as e:  # an unknown family or split
+        raise UsageError(one_line(str(e))) from None
     cap = floor_max_moves(cases, hyper.max_moves, Hyper.max_moves, "max_moves")
     if cap != hyper.max_moves:
         hyper = dataclasses.replace(hyper, max_moves=cap)
+    try:
+        check_family_runs(specs, hyper)
+    except ValueError as e:
+        raise UsageError(str(e)) from None
     _check_out_dirs(specs, dirs)
     torch.set_num_threads(args.threads)
     step = checked_step(args.step, hyper, device)
@@ -165,14 +174,22 @@ def _progress(args, hyper, n_runs):
     return update
 
 
-def _spec(case, exploration, sync, seed):
+def _spec(case, exploration, sync, seed, **family):
     try:
-        return RunSpec(case, exploration, sync, seed)
+        return RunSpec(case, exploration, sync, seed, **family)
     except ValueError as e:
         raise UsageError(str(e)) from None
 
 
 def cmd_train(args) -> int:
+    if getattr(args, "family", None) is not None:
+        if args.case is not None or args.floor is not None:
+            raise UsageError("train: give --case, --floor or --family, not two of them")
+        spec = _spec(None, args.exploration, args.sync, args.seed, family=args.family,
+                     split=args.split or "train")
+        return _train(args, [spec], [args.out])
+    if getattr(args, "split", None) is not None:
+        raise UsageError("train: --split needs --family")
     case = case_of(args) if args.floor is not None else args.case
     if case is None:
         raise UsageError("train: give --case or --floor FILE")

@@ -61,7 +61,14 @@ __all__ = ["ACTIONS", "ACTION_NAMES", "GridBatch", "GridLane", "FAIL_NONE", "FAI
 
 class GridBatch:
     """R floors of the same shape and source count (cases may differ run by run; walls
-    too). With ``observation="planes"`` (:data:`PLANES`) the source counts may differ."""
+    too). With ``observation="planes"`` (:data:`PLANES`) the source counts may differ.
+
+    A lane may change its floor in place (:meth:`set_floors`, :meth:`set_floor`; the
+    per-floor tables are :data:`FLOOR_TABLES`), for a new floor each episode."""
+
+    #: the per-floor tables of a lane (what a lane's floor change copies, :meth:`set_floors`)
+    FLOOR_TABLES = ("passable", "open_moves", "reward_table", "exposure_table", "start", "exit",
+                    "base_obs")
 
     def __init__(
         self,
@@ -149,6 +156,51 @@ class GridBatch:
         self.cases = [self.cases[i] for i in lanes.tolist()]
         self.R = len(self.cases)
         self._rows = torch.arange(self.R, device=self.device)
+
+    def floor_tables(self, lane: int = 0) -> tuple[torch.Tensor, ...]:
+        """Lane ``lane``'s floor tables, :data:`FLOOR_TABLES` in order (views)."""
+        return tuple(getattr(self, name)[lane] for name in self.FLOOR_TABLES)
+
+    def tables_of(self, case: Case) -> tuple[torch.Tensor, ...]:
+        """The floor tables of ``case`` built as this batch builds its own (reward, move
+        limit, observation, device, dtype), for :meth:`set_floors`."""
+        one = GridBatch([case], self.reward_cfg, self.max_moves, self.device, self.dtype,
+                        observation=self.observation)
+        return one.floor_tables(0)
+
+    def set_floors(self, lanes: Sequence[int], cases: Sequence[Case],
+                   tables: Sequence[Sequence[torch.Tensor]] | None = None) -> None:
+        """Lanes ``lanes`` play ``cases`` from now on: their floor tables (:data:`FLOOR_TABLES`,
+        ``tables[i]`` for lane ``lanes[i]`` as :meth:`tables_of` builds them; built here if
+        None) are copied into the batch's in place, one copy per table for all the lanes (the
+        tensors stay the same objects, so views and pointers of them stay valid). A floor must
+        have the batch's grid size (and source count, with the ``sources`` observation). The
+        lanes' position, visited cells and mask are left as they are: call :meth:`reset` for
+        them next, which puts them on their new floors' S."""
+        lanes = [int(i) for i in lanes]
+        if len(cases) != len(lanes) or (tables is not None and len(tables) != len(lanes)):
+            raise ValueError("set_floors: one case (and tables) per lane")
+        if not lanes:
+            return
+        for c in cases:
+            if (c.width, c.height) != (self.N, self.C // self.N) or (
+                    self.observation == "sources" and c.n_sources != self.K):
+                raise ValueError(f"floor {c.id}: a lane of this batch plays {self.N} x "
+                                 f"{self.C // self.N} floors"
+                                 + (f" of {self.K} sources" if self.observation == "sources"
+                                    else ""))
+        if tables is None:
+            tables = [self.tables_of(c) for c in cases]
+        idx = torch.tensor(lanes, device=self.device)
+        for j, name in enumerate(self.FLOOR_TABLES):
+            getattr(self, name)[idx] = torch.stack([t[j] for t in tables]).to(self.device)
+        for i, c in zip(lanes, cases, strict=True):
+            self.cases[i] = c
+
+    def set_floor(self, lane: int, case: Case,
+                  tables: Sequence[torch.Tensor] | None = None) -> None:
+        """Lane ``lane`` plays ``case`` from its next :meth:`reset` (:meth:`set_floors`)."""
+        self.set_floors([lane], [case], None if tables is None else [tables])
 
     def valid_mask(self) -> torch.Tensor:
         """``(R, 8)`` boolean: the moves allowed from the current cells."""

@@ -25,9 +25,6 @@ from .families import draw_floor
 
 __all__ = ["RadGridVectorEnv"]
 
-#: the per-floor tables of a GridBatch lane (what a lane's floor change copies)
-_FLOOR_TABLES = ("passable", "open_moves", "reward_table", "exposure_table", "start", "exit",
-                 "base_obs")
 _FAILURE_NAMES = np.array([_FAILURES.get(i, "") for i in range(3)], dtype=object)
 _N_ACTIONS = len(ACTIONS)
 #: the floors of a family the vector environment keeps built, shared by its sub-environments
@@ -138,7 +135,7 @@ class RadGridVectorEnv(VectorEnv):
         if floor_seed is not None and floor_seed not in s._seed_set:
             raise ValueError(f"RadGrid-v0: options floor_seed={floor_seed!r} is not a seed "
                              f"of {self.family}'s {self.split} split")
-        moved, tables = [], []
+        moved, cases, tables = [], [], []
         for i in lanes:
             k = floor_seed
             if k is None:
@@ -148,8 +145,8 @@ class RadGridVectorEnv(VectorEnv):
                 continue
             case, lane_tables, info = self._floor(k)
             moved.append(int(i))
+            cases.append(case)
             tables.append(lane_tables)
-            self.core.cases[i] = case
             self._floor_info[i] = dict(info)
             # the floor info's arrays, lane i's entries (a family's floor info has the same
             # types on every floor, floor_info's str, int and str, so their dtypes stay)
@@ -158,10 +155,8 @@ class RadGridVectorEnv(VectorEnv):
             self._width[i] = case.grid_size
             self._noise_high[i] = 1.0 / case.grid_size
             self.floor_seed[i] = k
-        if moved:  # one copy per table for all the lanes that changed floor
-            idx = torch.tensor(moved)
-            for j, name in enumerate(_FLOOR_TABLES):
-                getattr(self.core, name)[idx] = torch.stack([t[j] for t in tables])
+        # one copy per table for all the lanes that changed floor
+        self.core.set_floors(moved, cases, tables)
 
     def _floor(self, k: int) -> tuple:
         """Floor k of the family: ``(case, tables, info)``, generated and built once, then kept
@@ -170,7 +165,7 @@ class RadGridVectorEnv(VectorEnv):
         if built is None:
             s = self._single
             case, core, info = s._build(draw_floor(s.fam, k)[1])
-            built = case, [getattr(core, name)[0] for name in _FLOOR_TABLES], info
+            built = case, core.floor_tables(0), info
             if len(self._floors) >= VECTOR_FLOOR_CACHE:
                 self._floors.pop(next(iter(self._floors)))
         self._floors[k] = built

@@ -234,9 +234,10 @@ struct Batch {
   double gamma, slope, lr, beta1, beta2, adam_eps, sync_every, slowness, eps_min, eps_decay,
       pr_threshold;
   int64_t c_steps, c_win, c_epsilon;
-  // this call: ticks k0 .. T-1 of the chunk; the replay fill, its write slot and Adam's step
-  // count before tick k0 (the same for every lane: each moves once a tick)
-  int64_t k0, count0, ptr0;
+  // this call: ticks k0 .. k_end-1 of the chunk (k_end: T, or where a move budget ends the
+  // runs); the replay fill, its write slot and Adam's step count before tick k0 (the same for
+  // every lane: each moves once a tick)
+  int64_t k0, k_end, count0, ptr0;
   double step0;
   // the floors (raddqn.world.core.GridBatch)
   const int64_t* nbr;        // (C, 8) target cell of each move, clamped
@@ -290,6 +291,14 @@ struct Batch {
   double* rwf;
   double* rwf_best;
   bool* rwf_new_max;
+  // a new floor each episode (raddqn.agent.episode_floors): null where no lane changes floor.
+  // new_floor: the lanes that do; such a lane stops at each episode end that does not end its
+  // run, with pend set and lane_k the next tick to move at, so that Python copies the next
+  // floor's tables into the lane's (in place); the next call resets the lane on it first and
+  // goes on from tick lane_k (where every lane starts when lane_k is null: k0)
+  const bool* new_floor;  // (R,)
+  bool* pend;             // (R,) stopped at an episode end, its reset pending
+  int64_t* lane_k;        // (R,) the tick each lane starts this call at (k0 .. k_end)
   double* prof;  // (R, N_PHASES) seconds per phase, accumulated; null: not timed
 };
 
@@ -304,12 +313,12 @@ int64_t raddqn_batch_size() { return sizeof(Batch); }
   X(improv_exclude_last) X(c_return) X(c_disc_return) X(c_type) X(c_loss_sum) X(c_loss_count)  \
   X(c_sync_regular) X(c_sync_fast) X(c_sync_slow) X(gamma) X(slope) X(lr) X(beta1) X(beta2)    \
   X(adam_eps) X(sync_every) X(slowness) X(eps_min) X(eps_decay) X(pr_threshold) X(c_steps)     \
-  X(c_win) X(c_epsilon) X(k0) X(count0) X(ptr0) X(step0) X(nbr) X(open_moves) X(reward_table)  \
+  X(c_win) X(c_epsilon) X(k0) X(k_end) X(count0) X(ptr0) X(step0) X(nbr) X(open_moves) X(reward_table)  \
   X(exit) X(start) X(base_obs) X(pos) X(visited) X(moves) X(mask) X(P) X(PT) X(m1) X(m2) X(S)  \
   X(S2) X(ARQ) X(obs) X(prev_r) X(first) X(eps) X(allowed) X(expl) X(t_u) X(t_v) X(t_noise)    \
   X(t_keys) X(code_buf) X(unsynced) X(improv) X(sync_F) X(fast_ok) X(slow_ok) X(acc) X(disc)   \
   X(logs) X(bad) X(ep) X(entries) X(wins) X(win_hist) X(win_steps) X(steps_hist)               \
-  X(steps_total) X(rwf) X(rwf_best) X(rwf_new_max) X(prof)
+  X(steps_total) X(rwf) X(rwf_best) X(rwf_new_max) X(new_floor) X(pend) X(lane_k) X(prof)
 
 // The field names, comma-separated, in order.
 const char* raddqn_batch_fields() {
@@ -810,8 +819,28 @@ void improvised_gates(const Batch& b, int64_t lane) {
   b.slow_ok[lane] = few || many;
 }
 
-// One lane's episode end; returns whether the run is done (all episodes, or a bad loss).
-bool end_episode(const Batch& b, int64_t lane, bool won) {
+// raddqn.world.core.GridBatch.reset and observe for one lane (no noise on an episode's first
+// observation)
+void reset_lane(const Batch& b, int64_t lane) {
+  const int64_t start = b.start[lane];
+  b.pos[lane] = start;
+  b.moves[lane] = 0;
+  bool* vis = b.visited + lane * b.C;
+  std::fill(vis, vis + b.C, false);
+  vis[start] = true;
+  const bool* open = b.open_moves + (lane * b.C + start) * NA;
+  for (int a = 0; a < NA; a++) b.mask[lane * NA + a] = open[a] && !vis[b.nbr[start * NA + a]];
+  float* obs = b.obs + lane * b.D;
+  std::memcpy(obs, b.base_obs + lane * b.D, b.D * sizeof(float));
+  obs[start] += 1.f;
+  add_visited(b, vis, obs);
+}
+
+enum EpisodeEnd { GO_ON = 0, DONE = 1, NEW_FLOOR = 2 };
+
+// One lane's episode end: DONE where the run is done (all episodes, or a bad loss), NEW_FLOOR
+// where the lane changes floor before its reset (Python's, between calls), else GO_ON.
+EpisodeEnd end_episode(const Batch& b, int64_t lane, bool won) {
   double* acc = b.acc + lane * b.NLOG;
   const double steps = (double)b.moves[lane];
   acc[b.c_steps] = steps;
@@ -839,41 +868,45 @@ bool end_episode(const Batch& b, int64_t lane, bool won) {
   std::fill(acc, acc + b.NLOG, 0.0);
   b.disc[lane] = 1.0;
   b.prev_r[lane] = 0.f;
-  // raddqn.world.core.GridBatch.reset and observe (no noise on an episode's first observation)
-  const int64_t start = b.start[lane];
-  b.pos[lane] = start;
-  b.moves[lane] = 0;
-  bool* vis = b.visited + lane * b.C;
-  std::fill(vis, vis + b.C, false);
-  vis[start] = true;
-  const bool* open = b.open_moves + (lane * b.C + start) * NA;
-  for (int a = 0; a < NA; a++) b.mask[lane * NA + a] = open[a] && !vis[b.nbr[start * NA + a]];
-  float* obs = b.obs + lane * b.D;
-  std::memcpy(obs, b.base_obs + lane * b.D, b.D * sizeof(float));
-  obs[start] += 1.f;
-  add_visited(b, vis, obs);
-  return b.ep[lane] >= b.episodes || b.bad[lane];
+  const bool done = b.ep[lane] >= b.episodes || b.bad[lane];
+  if (!done && b.new_floor && b.new_floor[lane]) return NEW_FLOOR;
+  reset_lane(b, lane);
+  return done ? DONE : GO_ON;
 }
 
-// One lane through ticks k0 .. T-1 of the chunk, or until its run is done.
+// One lane through ticks lane_k (or k0) .. k_end-1 of the chunk, or until its run is done, or
+// (a lane that changes floor each episode) until an episode end.
 void run_lane(const Batch& b, int64_t lane, Scratch& s) {
   Clock clock(b.prof ? b.prof + lane * N_PHASES : nullptr);
+  if (b.pend && b.pend[lane]) {  // its new floor is in place: the reset, as end_episode's
+    reset_lane(b, lane);
+    b.pend[lane] = false;
+  }
   if (b.ep[lane] >= b.episodes || b.bad[lane]) return;
+  const int64_t from = b.lane_k ? b.lane_k[lane] : b.k0;
   Tick tk{0, b.count0, b.ptr0, false, b.step0};
-  for (int64_t k = b.k0; k < b.T; k++) {
+  for (int64_t k = b.k0; k < b.k_end; k++) {
     tk.k = k;
     tk.count = std::min<int64_t>(tk.count + 1, b.M);
     tk.learn = tk.count > b.B;
     if (tk.learn) tk.step += 1;
-    bool won = false;
-    const bool ended = run_move(b, tk, lane, s, clock, won);
-    tk.ptr = (tk.ptr + 1) % b.M;
-    if (ended) {
-      const bool done = end_episode(b, lane, won);
-      clock.lap(T_EPISODE);
-      if (done) return;
+    if (k >= from) {  // (the ticks before: moved in an earlier call of this chunk)
+      bool won = false;
+      const bool ended = run_move(b, tk, lane, s, clock, won);
+      if (ended) {
+        const EpisodeEnd e = end_episode(b, lane, won);
+        clock.lap(T_EPISODE);
+        if (e == DONE) break;
+        if (e == NEW_FLOOR) {
+          b.pend[lane] = true;
+          b.lane_k[lane] = k + 1;
+          return;
+        }
+      }
     }
+    tk.ptr = (tk.ptr + 1) % b.M;
   }
+  if (b.lane_k) b.lane_k[lane] = b.k_end;
 }
 
 }  // namespace
