@@ -22,7 +22,11 @@ The algorithm, top to bottom in :meth:`Trainer.tick` (defaults follow the author
    drawn without replacement.
 4. Sync the target network (paper Algorithm 2, :mod:`raddqn.agent.sync`): ``vanilla`` every 600
    moves; ``improvised`` by the release's fast / slow rules on the win history.
-5. Episode end: log, lower epsilon by 1 / episodes while above 0.1, reset.
+5. Episode end: log, lower epsilon by 1 / episodes while above 0.1, reset (a family run,
+   :mod:`raddqn.agent.episode_floors`, first loads its next floor into its lane).
+
+With ``Hyper.move_budget`` every run of a batch stops after that many ticks (its moves), the
+partial episode dropped from its log (docs/trainer.md).
 """
 
 from __future__ import annotations
