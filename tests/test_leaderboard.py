@@ -16,10 +16,10 @@ import torch
 import raddqn  # noqa: F401
 from raddqn.cli.main import main
 from raddqn.leaderboard.agents import BUILTIN_NAMES, RADDQN_AGENTS, AgentError, Task
-from raddqn.leaderboard.registry import BUILTIN, agent_names, make_agent, resolve_factory
 from raddqn.leaderboard.config import LeaderboardConfigError, load_board
 from raddqn.leaderboard.jobs import SCORE_COLUMNS, agent_job, reference_job
 from raddqn.leaderboard.references import floor_reference, path_score, random_return
+from raddqn.leaderboard.registry import BUILTIN, agent_names, make_agent, resolve_factory
 from raddqn.leaderboard.scoring import greedy_path, score_row
 from raddqn.world.cases import get_case
 from raddqn.world.core import ACTIONS
@@ -337,3 +337,23 @@ def test_the_docs_show_the_sb3_mapping_table_as_shipped():
     from raddqn.leaderboard.sb3_hyper import hyper_markdown
 
     assert hyper_markdown() in Path("docs/leaderboard.md").read_text()
+
+
+def test_raddqn_trains_a_family_floor_under_the_familys_move_cap_on_both_protocols(tmp_path):
+    board = load_board(_board(tmp_path, """\
+    seeds: [4]
+    agents: [raddqn-restricted-improvised]
+    protocols:
+      single-floor: {budget: 300, episodes: 20, splits: {rooms: {family: rooms-16, floors: 1}}}
+      generalise: {budget: 300, episodes: 20, splits: {rooms: {family: rooms-16, floors: 2}}}
+    """))
+    for protocol in ("single-floor", "generalise"):
+        refs = reference_job(board, protocol, "rooms", tmp_path / f"{protocol}.json")
+        t = agent_job(board, "raddqn-restricted-improvised", protocol, "rooms",
+                      tmp_path / protocol, refs)
+        assert len(t) == len(refs) and (t["env_steps"] == 300).all()
+        runs = list((tmp_path / protocol).glob("**/run.json"))
+        hyper = json.loads(next(r for r in runs if r.parent.name == "seed4").read_text())["hyper"]
+        hyper.setdefault("observation", "sources")  # to_dict() leaves the default out
+        assert hyper["max_moves"] == 48 and hyper["move_budget"] == 300
+        assert hyper["observation"] == ("planes" if protocol == "generalise" else "sources")

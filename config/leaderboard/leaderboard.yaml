@@ -2,6 +2,10 @@
 # Every agent gets the same budget of environment steps per run on a protocol; RadDQN's
 # epsilon falls by 1 / episodes per episode (episodes is an upper bound under the budget).
 # Read with yaml.safe_load and checked by raddqn.leaderboard.config, one line per problem.
+# Cut to fit the 90 minutes of a 2-core machine and to score against a certified optimum
+# (docs/leaderboard.md#what-was-cut): one family, paper-10, whose test floors' optima are all
+# certified; rooms-16, maze-24 and hall-40 are left out. The budgets are about a quarter of the
+# paper's 5,000 episodes. Seeds and statistics are not cut.
 title: RadDQN against maintained baselines and oracles
 seeds: [1, 2, 3]
 agents: [raddqn-vanilla-vanilla, raddqn-vanilla-improvised, raddqn-partial-vanilla,

@@ -60,14 +60,19 @@ def split_floors(split) -> list[tuple[str, object]]:
             for s in split_seeds(fam, "test")[:split.floors]]
 
 
-def _hyper(board, protocol):
+def _hyper(board, protocol, split):
+    """The protocol's RadDQN hyperparameters, whose reward, discount and move cap every agent
+    is scored with: the configuration's ``hyper`` over Table I, the protocol's ``episodes``,
+    the paper's per-source observation on single-floor and the six fixed planes on
+    generalise, and a family's own move cap on its floors."""
     obs = "planes" if protocol.name == "generalise" else "sources"
-    return Hyper(**{"observation": obs, **board.hyper, "episodes": protocol.episodes})
+    over = {"max_moves": family_of(split.family).max_moves} if split.family else {}
+    return Hyper(**{"observation": obs, **over, **board.hyper, "episodes": protocol.episodes})
 
 
 def task_for(board, protocol, split, case=None) -> Task:
     """The task an agent trains on: one floor (single-floor) or the family's train split."""
-    h = _hyper(board, protocol)
+    h = _hyper(board, protocol, split)
     if protocol.name == "generalise":
         return Task(protocol.name, split.name,
                     {"family": split.family, "split": "train", "observation": "planes"},
@@ -79,9 +84,9 @@ def task_for(board, protocol, split, case=None) -> Task:
 def reference_job(board, protocol_name: str, split_name: str, out: Path) -> dict:
     """The references of a split's scored floors, written to ``out`` (JSON)."""
     protocol = board.protocols[protocol_name]
-    h = _hyper(board, protocol)
-    refs = {fid: floor_reference(case, h) for fid, case in split_floors(
-        protocol.splits[split_name])}
+    split = protocol.splits[split_name]
+    h = _hyper(board, protocol, split)
+    refs = {fid: floor_reference(case, h) for fid, case in split_floors(split)}
     atomic_write(Path(out), lambda t: Path(t).write_text(json.dumps(refs, indent=1) + "\n"))
     return refs
 
@@ -136,7 +141,7 @@ def agent_job(board, agent_name: str, protocol_name: str, split_name: str, out_d
     split = protocol.splits[split_name]
     floors = dict(split_floors(split))
     out_dir = Path(out_dir)
-    h = _hyper(board, protocol)
+    h = _hyper(board, protocol, split)
     budget = protocol.budget
     # (run directory, seed, floor id or None for generalise)
     if protocol.name == "generalise":
@@ -185,7 +190,9 @@ def _finish(agent, info, wall, d, seed, fid, board, protocol, split, floors, h) 
             "trained_on": fid if fid is not None else f"{split.family}/train",
             "floors": {f: floor_hash(floors[f]) for f in paths},
             "versions": _versions(), "machine": _machine(),
-            "hyper": h.to_dict() if agent.name in RADDQN_AGENTS else None}
+            # RadDQN's hyperparameters as it trained (with its move budget)
+            "hyper": ({**h.to_dict(), "move_budget": protocol.budget}
+                      if agent.name in RADDQN_AGENTS else None)}
     _write_run(d, meta, info["curve"], paths)
 
 
@@ -199,6 +206,6 @@ def _raddqn_runs(board, agent_name, protocol, split, floors, todo, refs) -> None
     t0 = time.perf_counter()
     infos = train_together(runs, task, protocol.budget)
     wall = (time.perf_counter() - t0) / len(todo)  # the batch's time, shared evenly
-    h = _hyper(board, protocol)
+    h = _hyper(board, protocol, split)
     for a, info, (d, seed, fid) in zip(agents, infos, todo, strict=True):
         _finish(a, info, wall, d, seed, fid, board, protocol, split, floors, h)
