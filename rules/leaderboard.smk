@@ -27,6 +27,21 @@ LB_OUTPUTS = [f"{LB}/{name}" for name in ("leaderboard.md", "scores.csv", "aggre
                                           "verdicts.csv")]
 
 
+# Longest jobs first, so that no core idles at the end: a job's cost is its runs' steps at the
+# agent's measured speed (environment steps per second on one core of the 2-core AMD EPYC,
+# docs/leaderboard.md#the-committed-run); agents that do not train cost nothing.
+LB_STEPS_PER_S = {"sb3-dqn": 330, "maskable-ppo": 3100, **{a: 2700 for a in BOARD.agents
+                                                          if a.startswith("raddqn-")}}
+
+
+def lb_priority(wildcards):
+    p = BOARD.protocols[wildcards.protocol]
+    s = p.splits[wildcards.lb_split]
+    runs = len(BOARD.seeds) * (1 if p.name == "generalise" else len(s.cases) or s.floors)
+    speed = LB_STEPS_PER_S.get(wildcards.agent)
+    return int(runs * p.budget / speed / 10) if speed else 0
+
+
 wildcard_constraints:
     protocol="single-floor|generalise",
     lb_split="[A-Za-z0-9_.-]+",
@@ -63,6 +78,7 @@ rule lb_run:
         f"{LB}/logs/runs/{{protocol}}/{{lb_split}}/{{agent}}.log",
     benchmark:
         f"{LB}/benchmarks/runs/{{protocol}}/{{lb_split}}/{{agent}}.tsv"
+    priority: lb_priority
     threads: 1
     resources:
         cpus=1,
