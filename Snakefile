@@ -44,4 +44,5 @@ rule all:
         ALL_TARGETS,
         expand(f"{FIGURES_DIR}/{{name}}.png", name=FIGURES),
         expand(f"{FIGURES_DIR}/source_data/{{name}}.csv.gz", name=FIGURES),
+        LB_PUBLISHED,  # the committed leaderboard, redrawn (only with the published bundle)
     default_target: True

@@ -1,4 +1,4 @@
-"""``raddqn leaderboard {agents, references, run, report}`` (:mod:`raddqn.leaderboard`)."""
+"""``raddqn leaderboard {agents, references, run, report, bundle}`` (:mod:`raddqn.leaderboard`)."""
 
 from __future__ import annotations
 
@@ -6,13 +6,15 @@ import json
 from pathlib import Path
 
 from ..leaderboard.agents import BUILTIN_NAMES, AgentError
+from ..leaderboard.bundle import add_leaderboard
 from ..leaderboard.config import LeaderboardConfigError, load_board
 from ..leaderboard.jobs import agent_job, reference_job, split_floors
 from ..leaderboard.registry import agent_names
 from ..leaderboard.report import write_report
+from ..study.bundle import BundleError
 from .common import UsageError
 
-__all__ = ["cmd_agents", "cmd_references", "cmd_run", "cmd_report"]
+__all__ = ["cmd_agents", "cmd_references", "cmd_run", "cmd_report", "cmd_bundle"]
 
 
 def _board(path, check_agents: bool = True):
@@ -82,6 +84,22 @@ def cmd_run(args) -> int:
 
 def cmd_report(args) -> int:
     board = _board(args.config, check_agents=False)
-    write_report(board, [Path(s) for s in args.scores], Path(args.out))
-    print(f"the leaderboard to {Path(args.out) / 'leaderboard.md'}")
+    md = Path(args.md) if args.md else Path(args.out) / "leaderboard.md"
+    write_report(board, [Path(s) for s in args.scores], Path(args.out), md=md,
+                 figures=args.figures, data=args.data, copy_scores=not args.no_scores)
+    print(f"the leaderboard to {md}")
+    return 0
+
+
+def cmd_bundle(args) -> int:
+    _board(args.config, check_agents=False)
+    try:
+        m = add_leaderboard(args.out, args.results, args.config, commit=args.commit,
+                            machine=args.machine, wall_time_s=args.wall_time,
+                            command=args.command)
+    except BundleError as e:
+        raise UsageError(f"leaderboard bundle: {e}") from None
+    lb = m["provenance"]["leaderboard"]
+    n = sum(f["path"].startswith("leaderboard/") for f in m["files"])
+    print(f"{args.out}/leaderboard: {n} files, {lb['runs']} runs, {lb['scores']} scores")
     return 0

@@ -103,6 +103,7 @@ COMMANDS = {
     "leaderboard run": "leaderboard:cmd_run",
     "leaderboard report": "leaderboard:cmd_report",
     "leaderboard agents": "leaderboard:cmd_agents",
+    "leaderboard bundle": "leaderboard:cmd_bundle",
 }
 
 
@@ -747,10 +748,10 @@ def add_scaling_command(sub) -> None:
 
 # leaderboard ------------------------------------------------------------------------------
 def add_leaderboard_command(sub) -> None:
-    """``raddqn leaderboard {agents, references, run, report}``."""
+    """``raddqn leaderboard {agents, references, run, report, bundle}``."""
     top = sub.add_parser(
         "leaderboard", help="RadDQN's variants, maintained baselines and oracles on the same "
-        "floors: agents, references, run, report",
+        "floors: agents, references, run, report, bundle",
         description="The leaderboard (docs/leaderboard.md): every agent of a configuration "
         "(config/leaderboard/leaderboard.yaml) trained with the same budget of environment "
         "steps and scored against the certified optimum of each floor. The workflow runs "
@@ -789,5 +790,28 @@ def add_leaderboard_command(sub) -> None:
     config_flag(p)
     p.add_argument("--scores", nargs="+", required=True, metavar="CSV",
                    help="the runs' scores.csv files")
-    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--out", required=True, metavar="DIR",
+                   help="the tables (scores, aggregates, profiles, improvement, verdicts); also "
+                   "leaderboard.md and figures/ unless given below")
+    p.add_argument("--md", default=None, metavar="FILE", help="leaderboard.md here instead")
+    p.add_argument("--figures", default=None, metavar="DIR",
+                   help="the figures' PNGs here instead of DIR/figures")
+    p.add_argument("--data", default=None, metavar="DIR",
+                   help="the figures' source data (CSV) here instead of beside the PNGs")
+    p.add_argument("--no-scores", action="store_true",
+                   help="do not write the gathered scores.csv (the published bundle holds it)")
     p.set_defaults(command_path="leaderboard report")
+    p = lsub.add_parser("bundle", help="put a full leaderboard run into the published bundle "
+                        "(paper_figures/data/leaderboard/, in its manifest)")
+    config_flag(p)
+    p.add_argument("--results", default="results/leaderboard", metavar="DIR",
+                   help="the leaderboard's results (default %(default)s)")
+    p.add_argument("--out", default="paper_figures/data", metavar="DIR",
+                   help="the bundle (default %(default)s)")
+    p.add_argument("--commit", default=None, help="the commit that ran it (default: HEAD's)")
+    p.add_argument("--machine", default=None, help="the machine, in words (default: the CPU "
+                   "model and its cores)")
+    p.add_argument("--wall-time", type=float, default=None, metavar="S",
+                   help="the run's wall time in seconds")
+    p.add_argument("--command", default=None, help="the command that ran it")
+    p.set_defaults(command_path="leaderboard bundle")

@@ -1,6 +1,6 @@
-"""The leaderboard's figures, each a PNG with its source data beside it (NAME.csv: the very
-table it was drawn from, rows of :mod:`raddqn.leaderboard.aggregate`'s tables), both written
-atomically into a given folder. One panel per protocol and split.
+"""The leaderboard's figures, each a PNG with its source data (NAME.csv: the very table it was
+drawn from, rows of :mod:`raddqn.leaderboard.aggregate`'s tables) beside it or in a folder of
+its own (``data_dir``), both written atomically. One panel per protocol and split.
 
 - :func:`draw_iqm`: each agent's IQM of the normalised return with its 95 % stratified
   bootstrap interval (``leaderboard_iqm``);
@@ -31,10 +31,12 @@ def _places(df: pd.DataFrame) -> list[tuple[str, str]]:
     return sorted({(str(p), str(s)) for p, s in zip(df["protocol"], df["split"], strict=True)})
 
 
-def _save(fig, data: pd.DataFrame, out_dir, name: str) -> tuple[Path, Path]:
-    """Write ``fig`` as NAME.png and ``data`` as NAME.csv in ``out_dir``, each atomically."""
+def _save(fig, data: pd.DataFrame, out_dir, name: str, data_dir=None) -> tuple[Path, Path]:
+    """Write ``fig`` as NAME.png in ``out_dir`` and ``data`` as NAME.csv in ``data_dir``
+    (default ``out_dir``), each atomically."""
     out_dir = Path(out_dir)
-    png, csv = out_dir / f"{name}.png", out_dir / f"{name}.csv"
+    png = out_dir / f"{name}.png"
+    csv = Path(data_dir if data_dir is not None else out_dir) / f"{name}.csv"
     atomic_write(png, lambda t: fig.savefig(t, format="png", bbox_inches="tight"))
     write_table(data, csv)
     _plt().close(fig)
@@ -49,7 +51,7 @@ def _panels(n: int, w: float, h: float, sharey=False, extra: float = 0.0):
     return fig, list(axes[0])
 
 
-def draw_iqm(agg: pd.DataFrame, out_dir, name: str = "leaderboard_iqm"):
+def draw_iqm(agg: pd.DataFrame, out_dir, name: str = "leaderboard_iqm", data_dir=None):
     """Each agent's IQM with its interval, agents as rows (best on top), one panel per
     protocol and split; an agent without an interval (one run per floor) is drawn as a hollow
     dot. ``agg``: :func:`raddqn.leaderboard.aggregate.aggregate`'s table."""
@@ -85,10 +87,10 @@ def draw_iqm(agg: pd.DataFrame, out_dir, name: str = "leaderboard_iqm"):
     axes[0].set_ylabel("agent")
     axes[-1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7)
     fig.suptitle("Leaderboard: IQM over seeds and floors, 95 % stratified bootstrap interval")
-    return _save(fig, agg, out_dir, name)
+    return _save(fig, agg, out_dir, name, data_dir)
 
 
-def draw_profiles(profiles: pd.DataFrame, out_dir, name: str = "leaderboard_profiles"):
+def draw_profiles(profiles: pd.DataFrame, out_dir, name: str = "leaderboard_profiles", data_dir=None):
     """Performance profiles: the fraction of runs whose normalised return exceeds tau, with
     its interval as a band. ``profiles``: :func:`raddqn.leaderboard.aggregate.
     performance_profiles`'s table."""
@@ -111,7 +113,7 @@ def draw_profiles(profiles: pd.DataFrame, out_dir, name: str = "leaderboard_prof
         ax.grid(alpha=0.3)
     axes[-1].legend(loc="center left", bbox_to_anchor=(1.02, 0.5), fontsize=7)
     fig.suptitle("Performance profiles, 95 % stratified bootstrap bands")
-    return _save(fig, profiles, out_dir, name)
+    return _save(fig, profiles, out_dir, name, data_dir)
 
 
 def _heatmap(ax, fig, matrix: pd.DataFrame, cmap, vmin, vmax, label, dark, fmt="{:.2f}"):
@@ -133,7 +135,7 @@ def _heatmap(ax, fig, matrix: pd.DataFrame, cmap, vmin, vmax, label, dark, fmt="
     fig.colorbar(im, ax=ax, label=label)
 
 
-def draw_improvement(poi: pd.DataFrame, out_dir, name: str = "leaderboard_improvement"):
+def draw_improvement(poi: pd.DataFrame, out_dir, name: str = "leaderboard_improvement", data_dir=None):
     """The probability of improvement P(row > column) of every ordered pair of agents, one
     heatmap per protocol and split (the diagonal empty). ``poi``:
     :func:`raddqn.leaderboard.aggregate.probability_of_improvement`'s table."""
@@ -151,10 +153,10 @@ def draw_improvement(poi: pd.DataFrame, out_dir, name: str = "leaderboard_improv
         ax.set_ylabel("agent X (row)")
         ax.set_title(f"{protocol}, {split}")
     fig.suptitle("Probability of improvement P(X > Y), on the floors both agents have")
-    return _save(fig, poi, out_dir, name)
+    return _save(fig, poi, out_dir, name, data_dir)
 
 
-def draw_floors(scores: pd.DataFrame, out_dir, name: str = "leaderboard_floors"):
+def draw_floors(scores: pd.DataFrame, out_dir, name: str = "leaderboard_floors", data_dir=None):
     """Each agent's mean normalised return over its seeds on each floor, agents by floors,
     one heatmap per protocol and split (a floor an agent has no score on is grey)."""
     means = floor_means(scores)
@@ -175,4 +177,4 @@ def draw_floors(scores: pd.DataFrame, out_dir, name: str = "leaderboard_floors")
         ax.set_title(f"{protocol}, {split}")
     fig.suptitle("Mean normalised return per floor")
     return _save(fig, means[[*CELL, "floor", "mean", "n_seeds", "success_rate"]], out_dir,
-                 name)
+                 name, data_dir)

@@ -50,9 +50,18 @@ def _extras(scores: pd.DataFrame) -> pd.DataFrame:
                  privileged=("privileged", "any")).reset_index()
 
 
-def write_report(board, score_paths, out: Path) -> dict:
-    """Gather ``score_paths`` and write the report into ``out`` (module docstring)."""
+def write_report(board, score_paths, out: Path, md: Path | None = None,
+                 figures: Path | None = None, data: Path | None = None,
+                 copy_scores: bool = True) -> dict:
+    """Gather ``score_paths`` and write the report into ``out`` (module docstring); or with
+    ``md``, ``figures`` and ``data``, leaderboard.md, the PNGs and their source data there
+    (the published profile: ``paper_figures/tables/leaderboard.md``, ``paper_figures/`` and
+    ``paper_figures/source_data/``); ``copy_scores`` False leaves the gathered scores.csv out
+    (the bundle holds it)."""
     out = Path(out)
+    md = Path(md) if md is not None else out / "leaderboard.md"
+    figs = Path(figures) if figures is not None else out / "figures"
+    data = Path(data) if data is not None else figs
     boot = {"seed": BOOTSTRAP_SEED, "reps": 2000, **board.bootstrap}
     seed, reps = int(boot["seed"]), int(boot["reps"])
     scores = gather(score_paths)
@@ -61,18 +70,18 @@ def write_report(board, score_paths, out: Path) -> dict:
     profiles = performance_profiles(scores, list(TAUS), seed=seed, reps=reps)
     poi = probability_of_improvement(scores, seed=seed, reps=reps)
     verdicts = all_verdicts(scores, seed=seed, reps=reps)
-    write_table(scores, out / "scores.csv")
+    if copy_scores:
+        write_table(scores, out / "scores.csv")
     write_table(agg, out / "aggregates.csv")
     write_table(profiles, out / "profiles.csv")
     write_table(poi, out / "improvement.csv")
     write_table(verdicts, out / "verdicts.csv")
-    figs = out / "figures"
-    draw_iqm(agg, figs)
-    draw_profiles(profiles, figs)
-    draw_improvement(poi, figs)
-    draw_floors(scores, figs)
+    draw_iqm(agg, figs, data_dir=data)
+    draw_profiles(profiles, figs, data_dir=data)
+    draw_improvement(poi, figs, data_dir=data)
+    draw_floors(scores, figs, data_dir=data)
     text = markdown(board, agg, verdicts)
-    atomic_write(out / "leaderboard.md", lambda t: Path(t).write_text(text))
+    atomic_write(md, lambda t: Path(t).write_text(text))
     return {"scores": scores, "aggregates": agg, "verdicts": verdicts}
 
 

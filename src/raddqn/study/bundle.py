@@ -34,7 +34,12 @@ import pandas as pd
 
 from ..agent.run_id import RunId
 
-__all__ = ["BundleError", "make_bundle", "verify", "read_manifest", "machine_name"]
+__all__ = ["BundleError", "make_bundle", "verify", "read_manifest", "machine_name",
+           "file_sha256", "git_commit", "LEADERBOARD"]
+
+#: the bundle's folder of the committed leaderboard (raddqn.leaderboard.bundle writes it;
+#: make_bundle carries it over when it writes the study's part anew)
+LEADERBOARD = "leaderboard"
 
 MANIFEST = "manifest.json"
 README = "README.md"
@@ -51,6 +56,11 @@ def _sha256(path: Path) -> str:
         for block in iter(lambda: f.read(1 << 20), b""):
             h.update(block)
     return h.hexdigest()
+
+
+def file_sha256(path) -> str:
+    """The sha256 of a file's bytes, as the manifest lists it."""
+    return _sha256(Path(path))
 
 
 def machine_name() -> str:
@@ -109,6 +119,7 @@ def make_bundle(results, out, cases, *, commit=None, machine=None, wall_time_s=N
     provenance = {"commit": commit, "machine": machine, "wall_time_s": wall_time_s,
                   "command": command}
     manifest = _manifest(metas, cases, files, **provenance)
+    _carry_leaderboard(out, tmp, manifest)
     (tmp / MANIFEST).write_text(json.dumps(manifest, indent=1) + "\n", encoding="utf-8")
     (tmp / README).write_text(readme(manifest), encoding="utf-8")
     old = out.with_name(f".{out.name}.old")
@@ -118,6 +129,20 @@ def make_bundle(results, out, cases, *, commit=None, machine=None, wall_time_s=N
     tmp.rename(out)
     shutil.rmtree(old, ignore_errors=True)
     return manifest
+
+
+def _carry_leaderboard(out: Path, tmp: Path, manifest: dict) -> None:
+    """Keep the old bundle's leaderboard part (files, manifest entries, provenance) in the new
+    one: writing the study's part anew does not drop it."""
+    try:
+        old = read_manifest(out)
+    except BundleError:
+        return
+    if LEADERBOARD not in old["provenance"] or not (out / LEADERBOARD).is_dir():
+        return
+    shutil.copytree(out / LEADERBOARD, tmp / LEADERBOARD)
+    manifest["files"] += [f for f in old["files"] if f["path"].startswith(LEADERBOARD + "/")]
+    manifest["provenance"][LEADERBOARD] = old["provenance"][LEADERBOARD]
 
 
 def _plan(results: Path, cases) -> tuple[list[tuple[Path, str, str]], list[dict]]:
@@ -232,6 +257,30 @@ Written by `raddqn bundle` (module `raddqn.study.bundle`); {len(manifest['files'
 
 Redraw every figure and table from it (no training):
 `snakemake --cores 2 --profile profiles/published all`; see `docs/results.md`.
+{_leaderboard_readme(p.get(LEADERBOARD))}"""
+
+
+def _leaderboard_readme(lb: dict | None) -> str:
+    """The README's section on the committed leaderboard (none without one)."""
+    if not lb:
+        return ""
+    wall = (f"{lb['wall_time_s'] / 60:.1f} min" if lb.get("wall_time_s") is not None
+            else "not recorded")
+    return f"""
+## The leaderboard
+
+`leaderboard/`: one full run of `snakemake --cores 2 leaderboard` ({lb['runs']} runs of
+{len(lb['agents'])} agents, seeds {', '.join(map(str, lb['seeds']))}; {lb['env_steps']:,}
+environment steps), written by `raddqn leaderboard bundle`: its configuration
+(`leaderboard.yaml`), `scores.csv`, the floors' `references/`, `runs.csv`, the learning curves
+(`curves.csv.xz`) and the jobs' times (`jobs.csv`); see `docs/leaderboard.md`.
+
+| provenance | |
+|---|---|
+| commit | `{lb['commit']}` |
+| machine | {lb['machine']} |
+| wall time | {wall} |
+| command | `{lb['command'] or 'not recorded'}` |
 """
 
 
