@@ -89,7 +89,7 @@ def test_every_rule_declares_threads_resources_log_and_conda():
         # a rule defined only under a condition (train_extra) is indented: dedented here
         for block in re.split(r"^(?=[ ]*rule \w+:)", f.read_text(), flags=re.M)[1:]:
             block = textwrap.dedent(block)
-            rules[re.match(r"rule (\w+):", block).group(1)] = block
+            rules[re.search(r"rule (\w+):", block).group(1)] = block
     assert {"train", "train_extra", "ground_truth", "summarize_case", "table2", "figure",
             "check"} <= set(rules)
     for name, block in rules.items():
