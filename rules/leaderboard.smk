@@ -51,12 +51,22 @@ LB_STEPS_PER_S = {"sb3-dqn": 330, "maskable-ppo": 3100, **{a: 2700 for a in BOAR
                                                           if a.startswith("raddqn-")}}
 
 
-def lb_priority(wildcards):
-    p = BOARD.protocols[wildcards.protocol]
-    s = p.splits[wildcards.lb_split]
+def _lb_cost(protocol, split, agent):
+    p = BOARD.protocols[protocol]
+    s = p.splits[split]
     runs = len(BOARD.seeds) * (1 if p.name == "generalise" else len(s.cases) or s.floors)
-    speed = LB_STEPS_PER_S.get(wildcards.agent)
+    speed = LB_STEPS_PER_S.get(agent)
     return int(runs * p.budget / speed / 10) if speed else 0
+
+
+def lb_priority(wildcards):
+    return _lb_cost(wildcards.protocol, wildcards.lb_split, wildcards.agent)
+
+
+def lb_references_priority(wildcards):
+    """A split's references before any of its runs: one above its longest run's priority (a
+    priority is not passed on to the jobs a job waits for)."""
+    return 1 + max(_lb_cost(wildcards.protocol, wildcards.lb_split, a) for a in BOARD.agents)
 
 
 wildcard_constraints:
@@ -74,6 +84,7 @@ if not PUBLISHED:
             f"{LB}/logs/references/{{protocol}}/{{lb_split}}.log",
         benchmark:
             f"{LB}/benchmarks/references/{{protocol}}/{{lb_split}}.tsv"
+        priority: lb_references_priority
         threads: 1
         resources:
             cpus=1,
