@@ -141,3 +141,13 @@ def test_the_published_redraw_gives_the_same_files_every_time(results, tmp_path,
     for p in texts:
         assert (a / p).read_bytes() == (c / p).read_bytes(), p
     assert "| 1 | oracle * |" in (a / "tables" / "leaderboard.md").read_text()
+
+
+def test_the_readme_shows_the_committed_leaderboards_table():
+    from pathlib import Path
+
+    from raddqn.leaderboard.report import summary_table
+
+    agg = pd.read_csv("paper_figures/tables/leaderboard/aggregates.csv")
+    assert summary_table(agg) in Path("README.md").read_text()
+    assert "paper_figures/leaderboard_iqm.png" in Path("README.md").read_text()

@@ -45,7 +45,6 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 from rliable import metrics
-from scipy.stats import trim_mean  # rliable's aggregate_iqm: scipy's trim_mean(x, 0.25)
 
 from ..study.defaults import CONFIDENCE
 
@@ -157,26 +156,48 @@ def _indices(rs: np.random.RandomState, counts: list[int], reps: int) -> list[np
     return [rs.choice(n, (reps, n), replace=True) for n in counts]
 
 
-def _statistics(values: list[np.ndarray], success: list[np.ndarray]) -> dict[str, np.ndarray]:
-    """Each statistic of :data:`STATISTICS` for every resample: ``values[t]`` and
-    ``success[t]`` are floor t's (reps, n) resampled runs. Vectorised forms of rliable.metrics'
-    aggregate_iqm, aggregate_optimality_gap (over all runs), aggregate_median and
-    aggregate_mean (over floors of the floors' means)."""
-    runs = np.concatenate(values, axis=1)
-    means = np.stack([v.mean(axis=1) for v in values], axis=1)
-    wins = np.stack([w.mean(axis=1) for w in success], axis=1)
-    return {"iqm": trim_mean(runs, proportiontocut=0.25, axis=1),
-            "optimality_gap": GAMMA - np.mean(np.minimum(runs, GAMMA), axis=1),
-            "median": np.median(means, axis=1), "mean": means.mean(axis=1),
-            "success_rate": wins.mean(axis=1)}
+def _trim_mean_rows(a: np.ndarray, cut: float) -> np.ndarray:
+    """``scipy.stats.trim_mean(a, cut, axis=1)`` (rliable's IQM at 0.25), its very operations
+    (the same partition and mean, so the same bits) without scipy's per-call argument
+    handling, which costs more than the sum itself on a resample of a few dozen runs."""
+    n = a.shape[1]
+    lo = int(cut * n)
+    hi = n - lo
+    return np.mean(np.partition(a, (lo, hi - 1), 1)[:, lo:hi], axis=1)
 
 
-def bootstrap(cell: Cell, reps: int, rs: np.random.RandomState) -> dict[str, np.ndarray]:
-    """The (reps,) resampled values of each statistic of a cell (rliable's stratified
-    bootstrap over its runs, floor by floor), drawn from ``rs``."""
+def _statistics(values: list[np.ndarray], success: list[np.ndarray],
+                stats=None) -> dict[str, np.ndarray]:
+    """Each statistic of :data:`STATISTICS` (or only ``stats``) for every resample:
+    ``values[t]`` and ``success[t]`` are floor t's (reps, n) resampled runs. Vectorised forms
+    of rliable.metrics' aggregate_iqm, aggregate_optimality_gap (over all runs),
+    aggregate_median and aggregate_mean (over floors of the floors' means)."""
+    want = set(STATISTICS if stats is None else stats)
+    out: dict[str, np.ndarray] = {}
+    if want & {"iqm", "optimality_gap"}:
+        runs = np.concatenate(values, axis=1)
+        if "iqm" in want:
+            out["iqm"] = _trim_mean_rows(runs, 0.25)
+        if "optimality_gap" in want:
+            out["optimality_gap"] = GAMMA - np.mean(np.minimum(runs, GAMMA), axis=1)
+    if want & {"median", "mean"}:
+        means = np.stack([v.mean(axis=1) for v in values], axis=1)
+        if "median" in want:
+            out["median"] = np.median(means, axis=1)
+        if "mean" in want:
+            out["mean"] = means.mean(axis=1)
+    if "success_rate" in want:
+        out["success_rate"] = np.stack([w.mean(axis=1) for w in success], axis=1).mean(axis=1)
+    return out
+
+
+def bootstrap(cell: Cell, reps: int, rs: np.random.RandomState,
+              stats=None) -> dict[str, np.ndarray]:
+    """The (reps,) resampled values of each statistic of a cell (or only ``stats``; rliable's
+    stratified bootstrap over its runs, floor by floor), drawn from ``rs``."""
     idx = _indices(rs, cell.counts, reps)
     return _statistics([v[i] for v, i in zip(cell.values, idx, strict=True)],
-                       [w[i] for w, i in zip(cell.success, idx, strict=True)])
+                       [w[i] for w, i in zip(cell.success, idx, strict=True)], stats)
 
 
 def _point(cell: Cell) -> dict[str, float]:
@@ -206,20 +227,22 @@ def _interval(values: np.ndarray, confidence: float) -> tuple[float, float]:
 
 
 def cell_row(cell: Cell, *, seed: int, reps: int = 2000, confidence: float = CONFIDENCE,
-             stats=STATISTICS, extra: tuple[int, ...] = ()) -> dict:
+             stats=STATISTICS, extra: tuple[int, ...] = (), point: bool = True) -> dict:
     """A cell's row of :func:`aggregate`: counts, and for each of ``stats`` its point
-    estimate with ``_lo`` and ``_hi`` (NaN without an interval: one run per floor, or none)."""
+    estimate with ``_lo`` and ``_hi`` (NaN without an interval: one run per floor, or none);
+    ``point`` False: the intervals only (the point estimates NaN; a verdict's seed resamples
+    read nothing else)."""
     row = dict(zip(CELL, cell.key, strict=True))
     row.update(n_floors=len(cell.floors), n_seeds=len(cell.distinct_seeds),
                n_runs=cell.n_runs, n_missing=cell.n_missing, env_steps=cell.env_steps)
     if cell.n_runs == 0:
         return {**row, **{f"{s}{e}": np.nan for s in stats for e in ("", "_lo", "_hi")}}
-    point = _point(cell)
-    boot = (bootstrap(cell, reps, np.random.RandomState(cell_seed(seed, cell.key, *extra)))
-            if cell.has_interval else None)
+    est = _point(cell) if point else dict.fromkeys(stats, np.nan)
+    boot = (bootstrap(cell, reps, np.random.RandomState(cell_seed(seed, cell.key, *extra)),
+                      stats) if cell.has_interval else None)
     for s in stats:
         lo, hi = _interval(boot[s], confidence) if boot is not None else (np.nan, np.nan)
-        row.update({s: point[s], f"{s}_lo": lo, f"{s}_hi": hi})
+        row.update({s: est[s], f"{s}_lo": lo, f"{s}_hi": hi})
     return row
 
 

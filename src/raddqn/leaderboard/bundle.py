@@ -44,7 +44,10 @@ PART = LEADERBOARD  #: the bundle's folder of the leaderboard
 
 
 def _runs(root: Path) -> list[Path]:
-    return sorted(root.glob("runs/*/*/*/**/run.json"))
+    """The leaderboard runs' run.json (in a directory seedS; an agent's own files below it,
+    such as RadDQN's trainer/run.json, are not the leaderboard's)."""
+    return sorted(p for p in root.glob("runs/*/*/*/**/run.json")
+                  if p.parent.name.startswith("seed"))
 
 
 def _run_rows(root: Path) -> tuple[pd.DataFrame, pd.DataFrame]:

@@ -90,22 +90,45 @@ def draw_iqm(agg: pd.DataFrame, out_dir, name: str = "leaderboard_iqm", data_dir
     return _save(fig, agg, out_dir, name, data_dir)
 
 
-def draw_profiles(profiles: pd.DataFrame, out_dir, name: str = "leaderboard_profiles", data_dir=None):
+#: line colours: RadDQN's variants by exploration (the sync by the line: improvised solid,
+#: vanilla dashed), the baselines and oracles each their own; any other agent from _OTHERS
+_EXPLORATION_COLOURS = {"vanilla": "tab:blue", "partial": "tab:purple", "restricted": "tab:brown"}
+_AGENT_STYLES = {"sb3-dqn": ("tab:red", "-"), "maskable-ppo": ("tab:green", "-"),
+                 "random": ("tab:gray", ":"), "greedy-exposure": ("tab:olive", ":"),
+                 "oracle": ("black", ":")}
+_OTHERS = ("tab:cyan", "tab:pink", "tab:orange", "gold", "navy", "teal")
+
+
+def _styles(agents) -> dict[str, tuple[str, str]]:
+    """(colour, line style) of each agent: no two agents of one figure alike."""
+    out, k = {}, 0
+    for a in agents:
+        parts = a.split("-")
+        if len(parts) == 3 and parts[0] == "raddqn" and parts[1] in _EXPLORATION_COLOURS:
+            out[a] = (_EXPLORATION_COLOURS[parts[1]], "-" if parts[2] == "improvised" else "--")
+        elif a in _AGENT_STYLES:
+            out[a] = _AGENT_STYLES[a]
+        else:
+            out[a] = (_OTHERS[k % len(_OTHERS)], "-." if k >= len(_OTHERS) else "-")
+            k += 1
+    return out
+
+
+def draw_profiles(profiles: pd.DataFrame, out_dir, name: str = "leaderboard_profiles",
+                  data_dir=None):
     """Performance profiles: the fraction of runs whose normalised return exceeds tau, with
     its interval as a band. ``profiles``: :func:`raddqn.leaderboard.aggregate.
     performance_profiles`'s table."""
-    plt = _plt()
     places = _places(profiles)
     fig, axes = _panels(max(len(places), 1), 4.4, 3.4, sharey=True)
-    agents = sorted(profiles["agent"].unique())
-    colours = dict(zip(agents, plt.get_cmap("tab10").colors * 3, strict=False))
+    styles = _styles(sorted(profiles["agent"].unique()))
     for ax, (protocol, split) in zip(axes, places, strict=False):
         g = profiles[(profiles["protocol"] == protocol) & (profiles["split"] == split)]
         for agent, h in g.groupby("agent", sort=True):
             h = h.sort_values("tau")
-            ax.plot(h["tau"], h["fraction"], color=colours[agent], label=agent, lw=1.4)
-            ax.fill_between(h["tau"], h["lo"], h["hi"], color=colours[agent], alpha=0.2,
-                            lw=0)
+            colour, line = styles[agent]
+            ax.plot(h["tau"], h["fraction"], color=colour, ls=line, label=agent, lw=1.4)
+            ax.fill_between(h["tau"], h["lo"], h["hi"], color=colour, alpha=0.12, lw=0)
         ax.set_xlabel("threshold tau on the normalised return")
         ax.set_ylabel("fraction of runs with score > tau")
         ax.set_ylim(-0.02, 1.02)

@@ -24,7 +24,7 @@ from .figures import draw_floors, draw_improvement, draw_iqm, draw_profiles
 from .jobs import SCORE_COLUMNS
 from .verdicts import all_verdicts
 
-__all__ = ["TAUS", "gather", "write_report", "markdown"]
+__all__ = ["TAUS", "gather", "write_report", "markdown", "summary_table"]
 
 #: the performance profiles' thresholds of normalised return
 TAUS = tuple(np.round(np.linspace(0.0, 1.0, 21), 2))
@@ -150,3 +150,22 @@ def markdown(board, agg: pd.DataFrame, verdicts: pd.DataFrame) -> str:
                      f"{v['shown']} | {_num(v['stability'])} |")
     lines.append("")
     return "\n".join(lines)
+
+
+def summary_table(agg: pd.DataFrame) -> str:
+    """The README's table: one row per agent (best mean IQM first), one column per protocol
+    and split, each cell the IQM with its interval (a test holds the README to the committed
+    aggregates)."""
+    places = sorted({(p, s) for p, s in zip(agg["protocol"], agg["split"], strict=True)},
+                    key=lambda ps: (ps[0] != "single-floor", ps[0], ps[1] != "paper", ps[1]))
+    order = agg.groupby("agent")["iqm"].mean().sort_values(ascending=False, kind="stable")
+    head = "| agent | " + " | ".join(f"{p} / {s}" for p, s in places) + " |"
+    lines = [head, "|---|" + "---|" * len(places)]
+    for agent in order.index:
+        cells = []
+        for p, s in places:
+            r = agg[(agg["agent"] == agent) & (agg["protocol"] == p) & (agg["split"] == s)]
+            cells.append(_ci(r.iloc[0], "iqm") if len(r) else "-")
+        star = " *" if agg.loc[agg["agent"] == agent, "privileged"].any() else ""
+        lines.append(f"| {agent}{star} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"

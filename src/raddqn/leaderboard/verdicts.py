@@ -148,11 +148,14 @@ def _draw(cell: Cell, stability_seed: int, b: int) -> Cell:
 
 def _judged(claim: str, rule: str, comparisons, *, seed: int, reps: int, confidence: float,
             resamples: int, stability_reps: int, stability_seed: int,
-            level: float) -> pd.DataFrame:
+            level: float, cache: dict | None = None) -> pd.DataFrame:
     """Rows of :data:`COLUMNS` for ``comparisons``: (protocol, split, a, b, {"a": Cell,
-    "b": Cell}, judge) each, judged on all the seeds and on ``resamples`` draws of them."""
-    memo: dict = {}
-    drawn: dict = {}
+    "b": Cell}, judge) each, judged on all the seeds and on ``resamples`` draws of them.
+    ``cache`` (a dict, empty at first) keeps each cell's statistics and draws for the next
+    claim judged with the same options (:func:`all_verdicts`): the same numbers, once."""
+    cache = {} if cache is None else cache
+    memo: dict = cache.setdefault("rows", {})
+    drawn: dict = cache.setdefault("draws", {})
 
     def _draws(cell: Cell, r: int) -> Cell:
         if (cell.key, r) not in drawn:
@@ -167,7 +170,7 @@ def _judged(claim: str, rule: str, comparisons, *, seed: int, reps: int, confide
             if key not in memo:
                 memo[key] = cell_row(cell, seed=seed, confidence=confidence, stats=_STATS,
                                      reps=reps if r is None else stability_reps,
-                                     extra=() if r is None else (r,))
+                                     extra=() if r is None else (r,), point=r is None)
             return memo[key]
         return get
 
@@ -194,16 +197,19 @@ def _places(scores: pd.DataFrame) -> list[tuple[str, str]]:
                                                     strict=True)})
 
 
-def _options(seed, reps, confidence, resamples, stability_reps, stability_seed, level):
+def _options(seed, reps, confidence, resamples, stability_reps, stability_seed, level,
+             cache=None):
     return dict(seed=seed, reps=reps, confidence=confidence, resamples=resamples,
-                stability_reps=stability_reps, stability_seed=stability_seed, level=level)
+                stability_reps=stability_reps, stability_seed=stability_seed, level=level,
+                cache=cache)
 
 
 def raddqn_vs_vanilla(scores: pd.DataFrame, *, seed: int = BOOTSTRAP_SEED, reps: int = 2000,
                       confidence: float = CONFIDENCE, resamples: int = RESAMPLES,
                       stability_reps: int = STABILITY_REPS,
                       stability_seed: int = STABILITY_SEED,
-                      level: float = STABILITY_LEVEL) -> pd.DataFrame:
+                      level: float = STABILITY_LEVEL,
+        cache: dict | None = None) -> pd.DataFrame:
     """Claim "RadDQN beats vanilla DQN": for each exploration and every protocol and split,
     RadDQN (improvised sync, a) against vanilla DQN (vanilla sync, b) of the same exploration.
 
@@ -220,7 +226,7 @@ def raddqn_vs_vanilla(scores: pd.DataFrame, *, seed: int = BOOTSTRAP_SEED, reps:
                                 _pair_judge(f"RadDQN ({e})", f"vanilla DQN ({e})")))
     return _judged("RadDQN beats vanilla DQN", INTERVAL_RULE, comparisons,
                    **_options(seed, reps, confidence, resamples, stability_reps,
-                              stability_seed, level))
+                              stability_seed, level, cache))
 
 
 def raddqn_vs_baselines(scores: pd.DataFrame, *, seed: int = BOOTSTRAP_SEED,
@@ -228,7 +234,8 @@ def raddqn_vs_baselines(scores: pd.DataFrame, *, seed: int = BOOTSTRAP_SEED,
                         resamples: int = RESAMPLES, stability_reps: int = STABILITY_REPS,
                         stability_seed: int = STABILITY_SEED, level: float = STABILITY_LEVEL,
                         baselines=BASELINES,
-                        budget_tolerance: float | None = 0.1) -> pd.DataFrame:
+                        budget_tolerance: float | None = 0.1,
+        cache: dict | None = None) -> pd.DataFrame:
     """Claim "RadDQN beats the library baselines": each of the six RadDQN variants (a) against
     each of ``baselines`` (b: sb3-dqn, maskable-ppo) at the same budget, on every protocol and
     split.
@@ -251,14 +258,15 @@ def raddqn_vs_baselines(scores: pd.DataFrame, *, seed: int = BOOTSTRAP_SEED,
                             f"{budget_tolerance:.0%}" if budget_tolerance is not None else "")
     return _judged("RadDQN beats the library baselines", rule, comparisons,
                    **_options(seed, reps, confidence, resamples, stability_reps,
-                              stability_seed, level))
+                              stability_seed, level, cache))
 
 
 def generalises(scores: pd.DataFrame, *, seed: int = BOOTSTRAP_SEED, reps: int = 2000,
                 confidence: float = CONFIDENCE, resamples: int = RESAMPLES,
                 stability_reps: int = STABILITY_REPS, stability_seed: int = STABILITY_SEED,
                 level: float = STABILITY_LEVEL, target: float = SUCCESS_TARGET,
-                protocol: str = GENERALISE) -> pd.DataFrame:
+                protocol: str = GENERALISE,
+        cache: dict | None = None) -> pd.DataFrame:
     """Claim "a policy trained on the train split reaches E on held-out floors", for each agent
     with runs on ``protocol`` (each of its splits).
 
@@ -275,11 +283,12 @@ def generalises(scores: pd.DataFrame, *, seed: int = BOOTSTRAP_SEED, reps: int =
             f"hold when wholly below, else undecided")
     return _judged("a policy trained on the train split reaches E on held-out floors", rule,
                    comparisons, **_options(seed, reps, confidence, resamples, stability_reps,
-                                           stability_seed, level))
+                                           stability_seed, level, cache))
 
 
 def all_verdicts(scores: pd.DataFrame, **options) -> pd.DataFrame:
-    """Every claim's rows, one table."""
+    """Every claim's rows, one table (a cell's statistics computed once for all claims)."""
+    options.setdefault("cache", {})
     return pd.concat([raddqn_vs_vanilla(scores, **options),
                       raddqn_vs_baselines(scores, **options),
                       generalises(scores, **options)], ignore_index=True)
