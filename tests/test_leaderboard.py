@@ -339,7 +339,12 @@ def test_the_docs_show_the_sb3_mapping_table_as_shipped():
     assert hyper_markdown() in Path("docs/leaderboard.md").read_text()
 
 
-def test_raddqn_trains_a_family_floor_under_the_familys_move_cap_on_both_protocols(tmp_path):
+def test_raddqn_trains_a_family_floor_under_the_familys_move_cap_on_both_protocols(
+        tmp_path, monkeypatch):
+    from raddqn.leaderboard import references
+
+    # rooms-16's first optima do not certify: a second's search each, not the default 20 s
+    monkeypatch.setattr(references, "REFERENCE_TIME_BUDGET", 1.0)
     board = load_board(_board(tmp_path, """\
     seeds: [4]
     agents: [raddqn-restricted-improvised]

@@ -78,7 +78,9 @@ def random_return(case, hyper=None, rollouts: int = RANDOM_ROLLOUTS,
     error, share of episodes that reach E), over ``rollouts`` episodes stepped together on the
     batched core."""
     cfg, gamma, _ = _objective(hyper)
-    core = GridBatch([case] * rollouts, cfg, _moves(case, hyper))
+    # one floor's tables built once, then its lane repeated: the same tables in every lane
+    core = GridBatch([case], cfg, _moves(case, hyper))
+    core.select(torch.zeros(rollouts, dtype=torch.long))
     rew = reward_field(case, cfg).ravel().astype(np.float64)
     rng = np.random.default_rng(seed)
     done = np.zeros(rollouts, dtype=bool)
