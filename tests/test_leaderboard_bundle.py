@@ -22,19 +22,9 @@ from raddqn.study.bundle import (
     read_manifest,
     verify,
 )
+from test_leaderboard import BOARD as PLUGIN_BOARD
 
-BOARD = """\
-title: a small one
-seeds: [1, 2]
-agents: [lowest-index, oracle, random]
-plugins: {lowest-index: "lb_plugin_agent:make"}
-protocols:
-  single-floor:
-    budget: 64
-    episodes: 10
-    splits:
-      paper: {cases: [case1, case2]}
-"""
+BOARD = "title: a small one\n" + PLUGIN_BOARD  # tests/test_leaderboard.py's, with a title
 
 
 @pytest.fixture(scope="module")

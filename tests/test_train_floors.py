@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 import torch
 
-from raddqn.agent import fused
 from raddqn.agent import run_files as rio
 from raddqn.agent.episode_floors import EpisodeFloors, family_floor
 from raddqn.agent.hyper import LOG_COLUMN, Hyper, RunSpec
@@ -18,6 +17,7 @@ from raddqn.agent.train import Trainer
 from raddqn.world.cases import get_case
 from raddqn.world.core import ACTIONS
 from raddqn.world.families import split_seeds
+from test_fused import _steps_agree
 
 C = LOG_COLUMN
 BOTH_STEPS = pytest.mark.parametrize("step", ["fused", "reference"])
@@ -117,17 +117,10 @@ def test_with_a_frozen_network_the_steps_agree_on_family_runs():
     h = Hyper(episodes=80, lr=0.0, observation="planes", replay_size=200, sync_every=90)
     specs = [FSPEC, RunSpec.on_family("paper-10", "partial", "vanilla", 2111),
              RunSpec("case1", "vanilla", "improvised", 5)]
-    ref, fus = Trainer(specs, h), fused.FusedTrainer(specs, h)
-    for tr in (ref, fus):
-        while not tr.finished:
-            tr.tick()
-    exact = [C[k] for k in C if k not in ("loss_sum", "discounted_return")]
+    ref, fus, _ = _steps_agree(specs, h)  # the same moves and logs in both steps
     for r in range(len(specs)):
         a, b = ref.results[r], fus.results[r]
         assert a.moves == b.moves > 500
-        assert np.array_equal(a.codes, b.codes)
-        assert np.array_equal(a.logs[:, exact], b.logs[:, exact])
-        assert np.allclose(a.logs, b.logs, rtol=1e-5, atol=1e-9)
         if specs[r].family is not None:
             assert np.array_equal(a.floors, b.floors)
             _played_on_its_floor(a)  # every move on its episode's floor
