@@ -362,3 +362,15 @@ def test_raddqn_trains_a_family_floor_under_the_familys_move_cap_on_both_protoco
         hyper.setdefault("observation", "sources")  # to_dict() leaves the default out
         assert hyper["max_moves"] == 48 and hyper["move_budget"] == 300
         assert hyper["observation"] == ("planes" if protocol == "generalise" else "sources")
+
+
+def test_the_report_refuses_a_missing_or_foreign_scores_table_in_one_line(tmp_path, capsys):
+    board = _board(tmp_path)
+    (tmp_path / "other.csv").write_text("a,b\n1,2\n")
+    for scores, words in ((tmp_path / "none.csv", "no such file"),
+                          (tmp_path / "other.csv", "missing columns")):
+        assert main(["leaderboard", "report", "--config", str(board), "--scores", str(scores),
+                     "--out", str(tmp_path / "out")]) == 2
+        err = capsys.readouterr().err
+        assert words in err and err.count("\n") == 1
+        assert not (tmp_path / "out").exists()

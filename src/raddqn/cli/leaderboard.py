@@ -85,8 +85,13 @@ def cmd_run(args) -> int:
 def cmd_report(args) -> int:
     board = _board(args.config, check_agents=False)
     md = Path(args.md) if args.md else Path(args.out) / "leaderboard.md"
-    write_report(board, [Path(s) for s in args.scores], Path(args.out), md=md,
-                 figures=args.figures, data=args.data, copy_scores=not args.no_scores)
+    try:  # the scores are all read before anything is written
+        write_report(board, [Path(s) for s in args.scores], Path(args.out), md=md,
+                     figures=args.figures, data=args.data, copy_scores=not args.no_scores)
+    except FileNotFoundError as e:
+        raise UsageError(f"leaderboard report: --scores {e.filename}: no such file") from None
+    except ValueError as e:  # a table without the leaderboard's columns
+        raise UsageError(f"leaderboard report: {e}") from None
     print(f"the leaderboard to {md}")
     return 0
 
