@@ -101,7 +101,13 @@ class GridBatch:
         self.nbr = nbr
         self.nbr_in = nbr >= 0
         self.nbr_safe = nbr.clamp(min=0)
-        fields = [exposure_field(c, reward.gamma_const) for c in cases]
+        # once per distinct floor: a batch's runs often share one (30 runs of one floor), and
+        # on a shielded floor the field's wall crossings cost most of building its tables
+        field_of: dict[Case, np.ndarray] = {}
+        for c in cases:
+            if c not in field_of:
+                field_of[c] = exposure_field(c, reward.gamma_const)
+        fields = [field_of[c] for c in cases]
         expo = np.stack([f.ravel() for f in fields])
         rew = np.stack([reward_field(c, reward, f).ravel()
                         for c, f in zip(cases, fields, strict=True)])

@@ -167,8 +167,33 @@ constexpr auto tile_table(std::integer_sequence<int, W...>) {
 }
 constexpr auto TILES = tile_table(std::make_integer_sequence<int, NV>{});
 
+// Memory that is read next, asked for a few cache lines after each tile of a product, so that
+// it arrives while the product computes: on a big floor the first layer's weights, their Adam
+// moments and each next depth slab of B come from memory, and asking for a whole slab at once
+// (as this file did) stalls the tiles behind the requests (a 31 x 16,000 by 16,000 x 200
+// product ran at 43 GFLOP/s on one thread, 59 with the requests spread). No bit changes.
+struct Ahead {
+  const float* at[3] = {nullptr, nullptr, nullptr};  // up to three streams of `floats` each
+  long floats = 0;
+  bool write = false;  // the lines will be written (Adam's), not only read
+  long done = 0;       // lines asked for so far, of each stream
+  long per_tile = 0;   // lines to ask for after each tile
+  // spread the lines over `tiles` tiles
+  void spread(long tiles) { per_tile = (lines() + tiles - 1) / std::max(tiles, 1L); }
+  long lines() const { return (floats + 15) / 16; }
+  void ask() {
+    for (long e = std::min(lines(), done + per_tile); done < e; done++)
+      for (const float* a : at) {
+        if (!a) continue;
+        if (write) __builtin_prefetch(a + done * 16, 1, 3);
+        else __builtin_prefetch(a + done * 16, 0, 3);
+      }
+  }
+};
+
 // C (m x n, ldc) = A (m x k, strides ars, acs) B (k x n, ldb). Each C element sums its k terms
-// in order p = 0, 1, ..., whatever m and the tiling. `pack` holds KC x NB floats.
+// in order p = 0, 1, ..., whatever m and the tiling. `pack` holds KC x NB floats; `ahead`, if
+// given, is asked for over the product's tiles (what the caller reads next).
 //
 // The loops: depth slabs of KC rows of B outermost, then blocks of MB rows of C, then column
 // blocks, then row tiles. B is read slab by slab in address order (a slab, KC contiguous rows,
@@ -178,9 +203,18 @@ constexpr auto TILES = tile_table(std::make_integer_sequence<int, NV>{});
 // of NB floats out of each row of H1. The order changes no bit: every element's terms still go in
 // order p, one fused multiply-add each, and a partial sum leaves its register only as a float.
 void gemm(int m, int n, int k, const float* A, long ars, long acs, const float* B, long ldb,
-          float* C, long ldc, float* pack) {
+          float* C, long ldc, float* pack, Ahead* ahead = nullptr) {
+  // tiles per slab (about: a last row may join the tile before it)
+  const long slab_tiles = (long)((n + NB - 1) / NB) * ((m + MR - 1) / MR);
+  if (ahead) ahead->spread(slab_tiles * ((k + KC - 1) / KC));
   for (int p0 = 0; p0 < k; p0 += KC) {
     const int kc = std::min(KC, k - p0);
+    Ahead slab;  // the next depth slab of B, KC whole rows
+    if (p0 + KC < k) {
+      slab.at[0] = B + (long)(p0 + KC) * ldb;
+      slab.floats = (long)(std::min(k, p0 + 2 * KC) - p0 - KC) * ldb;
+      slab.spread(slab_tiles);
+    }
     const int narrow = n % NB;  // the last column block's width when it is narrow, else 0
     if (narrow) {  // a zero-padded copy of this slab of its columns
       const int j0 = n - narrow;
@@ -195,16 +229,14 @@ void gemm(int m, int n, int k, const float* A, long ars, long acs, const float* 
         const float* Bp = cols < NB ? pack : B + p0 * ldb + j0;
         const long ldbj = cols < NB ? NB : ldb;
         const int w = (cols + VW - 1) / VW;  // vectors this column block needs
-        // ask for what the next slab's first block and the next block read or write here
-        // while this one computes (on a big floor both come from memory; no bit changes)
-        if (b0 == 0)
-          for (int p = p0 + KC; p < std::min(k, p0 + 2 * KC); p++)
-            __builtin_prefetch(B + p * ldb + j0);
+        // ask for what the next block reads or writes here while this one computes
         for (int i = b1; i < std::min(m, b1 + MB); i++) __builtin_prefetch(C + i * ldc + j0, 1);
         for (int i0 = b0, r; i0 < b1; i0 += r) {
           r = b1 - i0 == MR + 1 ? MR + 1 : std::min(MR, b1 - i0);
           TILES[w - 1][r - 1](kc, A + i0 * ars + p0 * acs, ars, acs, Bp, ldbj,
                               C + i0 * ldc + j0, ldc, p0 > 0, cols);
+          if (ahead) ahead->ask();
+          slab.ask();
         }
       }
     }
@@ -692,7 +724,18 @@ bool run_move(const Batch& b, const Tick& tk, int64_t lane, Scratch& s, Clock& c
     // would give it (no use of W1 is left in this move: the acting row was computed above).
     for (int r0 = 0; r0 < D; r0 += GB) {
       const int rows = std::min<int>(GB, D - r0);
-      gemm(rows, H1, B, x + r0, 1, D, s.dz1.data(), H1, s.g[0].data(), H1, pack);
+      // while this block's gradient computes, the next block's weights and moments come in
+      Ahead next;
+      next.write = true;
+      if (r0 + GB < D) {
+        const long at = (long)(r0 + GB) * H1;
+        next.at[0] = P[0] + at;
+        next.at[1] = m1[0] + at;
+        next.at[2] = m2[0] + at;
+        next.floats = (long)std::min<int>(GB, D - r0 - GB) * H1;
+      }
+      gemm(rows, H1, B, x + r0, 1, D, s.dz1.data(), H1, s.g[0].data(), H1, pack,
+           next.floats ? &next : nullptr);
       clock.lap(T_BACKWARD);
       adam(P[0] + (long)r0 * H1, s.g[0].data(), m1[0] + (long)r0 * H1, m2[0] + (long)r0 * H1,
            (long)rows * H1);
