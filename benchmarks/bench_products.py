@@ -27,10 +27,19 @@ from pathlib import Path
 
 import numpy as np
 
-#: (N, inputs): the sides of ``raddqn bench --sizes`` and their first layer's inputs
-SIDES = ((10, 500), (16, 1024), (24, 3456), (40, 16000))
-OUTPUTS = 200  #: the first hidden layer's width (Table I)
-ROWS = (31, 1)  #: the acting row with the minibatch; the acting row alone
+
+def shapes() -> tuple[list[tuple[int, int]], int, tuple[int, int]]:
+    """``(sides, outputs, rows)``: (N, inputs) of each side ``raddqn bench --sizes`` benches
+    (its floors, the default observation), the first hidden layer's width, and the rows of a
+    learning move's forward (the acting row and the minibatch) and of the acting row alone."""
+    from raddqn.agent.hyper import Hyper
+    from raddqn.cli.trainer_sizes import floor_of_size
+    from raddqn.study.trainer_speed import SIZE_FAMILIES
+    from raddqn.world.grid import observation_size
+
+    h = Hyper()
+    sides = [(n, observation_size(floor_of_size(n)[2], h.observation)) for n in SIZE_FAMILIES]
+    return sides, h.hidden[0], (h.batch_size + 1, 1)
 
 
 def build(tree: Path, out: Path) -> ctypes.CDLL:
@@ -56,32 +65,32 @@ def main(argv=None) -> int:
                     help="source trees to compare (default: src)")
     ap.add_argument("--rounds", type=int, default=5, help="rounds per shape (default 5)")
     args = ap.parse_args(argv)
+    sides, outputs, rows = shapes()
     with tempfile.TemporaryDirectory() as tmp:
         libs = [build(t, Path(tmp) / f"tree{i}.so") for i, t in enumerate(args.tree)]
         rng = np.random.default_rng(0)
         rates: dict[tuple, list[float]] = {}
-        shapes = [(m, d) for _, d in SIDES for m in ROWS]
         for _ in range(args.rounds):
-            for m, d in shapes:
+            for m, d in [(m, d) for _, d in sides for m in rows]:
                 a = rng.standard_normal((m, d), dtype=np.float32)
-                b = rng.standard_normal((d, OUTPUTS), dtype=np.float32)
-                flops = 2 * m * d * OUTPUTS
+                b = rng.standard_normal((d, outputs), dtype=np.float32)
+                flops = 2 * m * d * outputs
                 reps = max(3, int(2e8 / flops))
                 first = None
                 for i, lib in enumerate(libs):
-                    c = np.zeros((m, OUTPUTS), np.float32)
+                    c = np.zeros((m, outputs), np.float32)
                     ptrs = (a.ctypes.data, b.ctypes.data, c.ctypes.data)
-                    lib.raddqn_gemm(m, OUTPUTS, d, *ptrs)
+                    lib.raddqn_gemm(m, outputs, d, *ptrs)
                     t = time.perf_counter()
                     for _ in range(reps):
-                        lib.raddqn_gemm(m, OUTPUTS, d, *ptrs)
+                        lib.raddqn_gemm(m, outputs, d, *ptrs)
                     rates.setdefault((m, d, i), []).append(
                         flops * reps / (time.perf_counter() - t) / 1e9)
                     if first is None:
                         first = c.copy()
                     elif not np.array_equal(first.view(np.uint32), c.view(np.uint32)):
                         sys.exit(f"bench_products: {args.tree[i]} computes other bits than "
-                                 f"{args.tree[0]} at {m} x {d} by {d} x {OUTPUTS}")
+                                 f"{args.tree[0]} at {m} x {d} by {d} x {outputs}")
     from raddqn.study.bundle import machine_name
 
     print(f"machine: {machine_name()}; one thread; median of {args.rounds} rounds, GFLOP/s; "
@@ -90,10 +99,10 @@ def main(argv=None) -> int:
     if len(libs) > 1:
         head += f"{'last / first':>14}"
     print(head)
-    for n, d in SIDES:
-        for m in ROWS:
+    for n, d in sides:
+        for m in rows:
             med = [statistics.median(rates[(m, d, i)]) for i in range(len(libs))]
-            line = f"{n:>3} {f'{m} x {d} by {d} x {OUTPUTS}':<24}" + "".join(
+            line = f"{n:>3} {f'{m} x {d} by {d} x {outputs}':<24}" + "".join(
                 f"{v:>16.1f}" for v in med)
             if len(libs) > 1:
                 line += f"{med[-1] / med[0]:>13.2f}x"

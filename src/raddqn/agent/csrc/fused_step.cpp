@@ -171,7 +171,8 @@ constexpr auto TILES = tile_table(std::make_integer_sequence<int, NV>{});
 // it arrives while the product computes: on a big floor the first layer's weights, their Adam
 // moments and each next depth slab of B come from memory, and asking for a whole slab at once
 // (as this file did) stalls the tiles behind the requests (a 31 x 16,000 by 16,000 x 200
-// product ran at 43 GFLOP/s on one thread, 59 with the requests spread). No bit changes.
+// product ran at 46.5 GFLOP/s on one thread, 65.2 with the requests spread:
+// benchmarks/bench_products.py). No bit changes. An Ahead with no floats asks for nothing.
 struct Ahead {
   const float* at[3] = {nullptr, nullptr, nullptr};  // up to three streams of `floats` each
   long floats = 0;
@@ -734,8 +735,7 @@ bool run_move(const Batch& b, const Tick& tk, int64_t lane, Scratch& s, Clock& c
         next.at[2] = m2[0] + at;
         next.floats = (long)std::min<int>(GB, D - r0 - GB) * H1;
       }
-      gemm(rows, H1, B, x + r0, 1, D, s.dz1.data(), H1, s.g[0].data(), H1, pack,
-           next.floats ? &next : nullptr);
+      gemm(rows, H1, B, x + r0, 1, D, s.dz1.data(), H1, s.g[0].data(), H1, pack, &next);
       clock.lap(T_BACKWARD);
       adam(P[0] + (long)r0 * H1, s.g[0].data(), m1[0] + (long)r0 * H1, m2[0] + (long)r0 * H1,
            (long)rows * H1);
